@@ -87,6 +87,7 @@ fn args(bag: &Path) -> AnalyzeArgs {
         csv: None,
         settle_after: None,
         band: None,
+        comfort_window: ride_comfort::DEFAULT_COMFORT_WINDOW_S,
         json: false,
     }
 }
@@ -501,4 +502,59 @@ fn no_record_gives_the_same_table_and_samples_without_a_bag() {
         "{over_dds}"
     );
     assert_eq!(common::table(&simulated), common::table(&over_dds));
+}
+
+/// `/ride/comfort` as recorded: one message per second of sim time (t = 1 … 20 s), and its last
+/// figures equal `wagon_bag analyze`'s running comfort over the same window of the same bag.
+#[test]
+fn ride_comfort_at_the_end_equals_analyze_of_the_bag() {
+    require_netns!();
+    use wagon_ros::msg::DiagnosticArray;
+    let p = paper();
+    for run in ["passive", "pid"] {
+        let bag_path = p.bag(run);
+        let bag = wagon_bag::Bag::open(&bag_path).unwrap();
+        let options = wagon_bag::ReadOptions {
+            topics: Some(["/ride/comfort".to_owned()].into()),
+            ..Default::default()
+        };
+        let published: Vec<(u64, Vec<(String, ride_comfort::WindowComfort)>)> = bag
+            .messages_with(options)
+            .map(|m| {
+                let m: DiagnosticArray = wagon_ros::raw::deserialize(&m.unwrap().data).unwrap();
+                wagon_ros::wire::parse_ride_comfort(&m).unwrap()
+            })
+            .collect();
+        let stamps: Vec<u64> = published.iter().map(|(s, _)| *s).collect();
+        assert_eq!(
+            stamps,
+            (1..=20).map(|s| s * 1_000_000_000).collect::<Vec<u64>>(),
+            "{run}"
+        );
+        let (_, last) = published.last().unwrap();
+        let (runs, _) = analyze_bags(&args(&bag_path)).unwrap();
+        let analysed = &runs[0].running_comfort;
+        assert_eq!(last.len(), 2, "{run}: coach and bogie");
+        for ((body, live), (name, bag_figures)) in last.iter().zip(analysed) {
+            assert_eq!(body, name);
+            assert_eq!(
+                live.samples, 5_000,
+                "{run} {body}: a full 5 s window at 1 kHz"
+            );
+            assert_eq!(live.label, bag_figures.label, "{run} {body}");
+            let pairs = [
+                (live.weighted_rms_wk, bag_figures.weighted_rms_wk),
+                (live.sperling_wz.unwrap(), bag_figures.sperling_wz.unwrap()),
+                (live.peak, bag_figures.peak),
+                (live.rms, bag_figures.rms),
+                (live.window_s, bag_figures.window_s),
+            ];
+            for (a, b) in pairs {
+                assert!(
+                    a > 0.0 && ((a - b) / b).abs() <= 1e-6,
+                    "{run} {body}: {a} vs {b}"
+                );
+            }
+        }
+    }
 }

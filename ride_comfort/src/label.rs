@@ -76,6 +76,33 @@ impl ComfortLabel {
         })
     }
 
+    /// Every label, from the most to the least comfortable.
+    pub const ALL: [ComfortLabel; 6] = [
+        ComfortLabel::NotUncomfortable,
+        ComfortLabel::ALittleUncomfortable,
+        ComfortLabel::FairlyUncomfortable,
+        ComfortLabel::Uncomfortable,
+        ComfortLabel::VeryUncomfortable,
+        ComfortLabel::ExtremelyUncomfortable,
+    ];
+
+    /// The `snake_case` identifier of the label (as it serialises), e.g. `a_little_uncomfortable`.
+    pub fn id(&self) -> &'static str {
+        match self {
+            ComfortLabel::NotUncomfortable => "not_uncomfortable",
+            ComfortLabel::ALittleUncomfortable => "a_little_uncomfortable",
+            ComfortLabel::FairlyUncomfortable => "fairly_uncomfortable",
+            ComfortLabel::Uncomfortable => "uncomfortable",
+            ComfortLabel::VeryUncomfortable => "very_uncomfortable",
+            ComfortLabel::ExtremelyUncomfortable => "extremely_uncomfortable",
+        }
+    }
+
+    /// The label whose [`ComfortLabel::id`] is `id`.
+    pub fn from_id(id: &str) -> Option<ComfortLabel> {
+        Self::ALL.into_iter().find(|l| l.id() == id)
+    }
+
     /// The words of ISO 2631-1 Annex C for this label.
     pub fn as_str(&self) -> &'static str {
         match self {

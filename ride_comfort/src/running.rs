@@ -2,11 +2,17 @@
 
 use std::collections::VecDeque;
 
+use serde::Serialize;
+
 use crate::error::{check_sample_rate, ComfortError};
 use crate::label::ComfortLabel;
 use crate::sperling::sperling_wz;
 use crate::time_domain::{peak_abs, rms};
 use crate::weighting::{Weighting, WeightingFilter};
+
+/// Default window of the running figures, s: `/ride/comfort`'s `comfort_window` and
+/// `wagon_bag analyze --comfort-window` (EN 12299 evaluates comfort in 5 s blocks).
+pub const DEFAULT_COMFORT_WINDOW_S: f64 = 5.0;
 
 /// Comfort figures over the most recent `window_s` seconds of a vertical acceleration
 /// stream (m/s²), for a live `/ride/comfort` topic.
@@ -145,6 +151,65 @@ impl RunningComfort {
     /// have arrived.
     pub fn sperling_wz(&self) -> Result<f64, ComfortError> {
         sperling_wz(&self.window(), self.sample_rate_hz)
+    }
+}
+
+/// The comfort figures of one window, as `/ride/comfort` carries them and
+/// `wagon_bag analyze --comfort-window` prints them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WindowComfort {
+    /// Samples in the window (fewer than a full window at the start of a stream).
+    pub samples: usize,
+    /// Length of the window the samples span, s (`samples / sample_rate`).
+    pub window_s: f64,
+    /// ISO 2631-1 Wk-weighted RMS acceleration, m/s².
+    pub weighted_rms_wk: f64,
+    /// ISO 2631-1 Annex C label of `weighted_rms_wk`.
+    pub label: ComfortLabel,
+    /// Sperling's Wz of the window; `None` below 2 samples.
+    pub sperling_wz: Option<f64>,
+    /// Peak absolute unweighted acceleration, m/s².
+    pub peak: f64,
+    /// RMS of the unweighted acceleration, m/s².
+    pub rms: f64,
+}
+
+impl RunningComfort {
+    /// Every figure of the current window at once (one copy of the window, not one per figure).
+    pub fn figures(&self) -> WindowComfort {
+        let raw = self.window();
+        let weighted_rms_wk = rms(&contiguous(&self.weighted));
+        WindowComfort {
+            samples: raw.len(),
+            window_s: raw.len() as f64 / self.sample_rate_hz,
+            weighted_rms_wk,
+            label: ComfortLabel::from_weighted_rms(weighted_rms_wk)
+                .unwrap_or(ComfortLabel::ExtremelyUncomfortable),
+            sperling_wz: sperling_wz(&raw, self.sample_rate_hz).ok(),
+            peak: peak_abs(&raw),
+            rms: rms(&raw),
+        }
+    }
+
+    /// The figures of the last `window_s` seconds of a whole recorded series `acceleration`
+    /// (m/s², sampled at `sample_rate_hz`), with the Wk filter run from the first sample: what a
+    /// [`RunningComfort`] fed the same samples reports after the last one.
+    ///
+    /// # Errors
+    /// As [`RunningComfort::new`] and [`RunningComfort::push`] (the index of a non-finite
+    /// sample is its index in `acceleration`).
+    pub fn of_series(
+        acceleration: &[f64],
+        sample_rate_hz: f64,
+        window_s: f64,
+    ) -> Result<WindowComfort, ComfortError> {
+        let mut running = RunningComfort::new(sample_rate_hz, window_s)?;
+        for (index, &a) in acceleration.iter().enumerate() {
+            running
+                .push(a)
+                .map_err(|_| ComfortError::NonFiniteSample { index, value: a })?;
+        }
+        Ok(running.figures())
     }
 }
 

@@ -56,3 +56,15 @@ fn display_gives_the_standard_words_and_serde_is_snake_case() {
     let back: ComfortLabel = serde_json::from_str("\"very_uncomfortable\"").unwrap();
     assert_eq!(back, ComfortLabel::VeryUncomfortable);
 }
+
+#[test]
+fn ids_round_trip_and_match_serde() {
+    for l in ride_comfort::ComfortLabel::ALL {
+        assert_eq!(ride_comfort::ComfortLabel::from_id(l.id()), Some(l));
+        assert_eq!(
+            serde_json::to_string(&l).unwrap(),
+            format!("\"{}\"", l.id())
+        );
+    }
+    assert_eq!(ride_comfort::ComfortLabel::from_id("comfy"), None);
+}

@@ -110,3 +110,34 @@ fn bad_construction_is_an_error() {
         );
     }
 }
+
+/// `figures()` gathers the getters, and `of_series` over a whole recording equals a running
+/// calculator fed the same samples (what `wagon_bag analyze` and `/ride/comfort` rely on).
+#[test]
+fn figures_and_of_series_agree_with_the_getters() {
+    let fs = 1000.0;
+    let x = sine(1.2, 1.5, 0.3, fs, 7_500);
+    let mut running = RunningComfort::new(fs, 5.0).unwrap();
+    for &v in &x {
+        running.push(v).unwrap();
+    }
+    let f = running.figures();
+    assert_eq!(f.samples, 5_000);
+    assert_eq!(f.window_s, 5.0);
+    assert_eq!(f.weighted_rms_wk, running.weighted_rms_wk());
+    assert_eq!(f.label, running.label());
+    assert_eq!(f.sperling_wz, Some(running.sperling_wz().unwrap()));
+    assert_eq!(f.peak, running.peak());
+    assert_eq!(f.rms, running.rms());
+    assert_eq!(RunningComfort::of_series(&x, fs, 5.0).unwrap(), f);
+
+    let mut bad = x.clone();
+    bad[4321] = f64::INFINITY;
+    assert!(matches!(
+        RunningComfort::of_series(&bad, fs, 5.0),
+        Err(ComfortError::NonFiniteSample { index: 4321, .. })
+    ));
+    assert!(RunningComfort::of_series(&x, fs, 0.0).is_err());
+    let short = RunningComfort::new(fs, 5.0).unwrap().figures();
+    assert_eq!((short.samples, short.sperling_wz), (0, None));
+}

@@ -40,7 +40,7 @@ use std::path::{Path, PathBuf};
 use ride_comfort::report::{
     improvements, table, BodySignals, RunFigures, TraceCsv, TraceRow, REPORTED_BODIES,
 };
-use ride_comfort::ComfortError;
+use ride_comfort::{ComfortError, RunningComfort, WindowComfort};
 use serde_json::json;
 use wagon_plant::{BOGIE, COACH};
 use wagon_plot::{PlotError, RunSeries};
@@ -77,6 +77,10 @@ pub struct AnalyzeArgs {
     /// Half-width of the settling band, m (default: the bag's `settling_band`, else 0.02).
     #[arg(long, value_name = "M")]
     pub band: Option<f64>,
+    /// Window of the running comfort figures, s: those of the last window of the run, as the
+    /// plant's last `/ride/comfort` message has them with the same `comfort_window`.
+    #[arg(long, value_name = "S", default_value_t = ride_comfort::DEFAULT_COMFORT_WINDOW_S)]
+    pub comfort_window: f64,
     /// Print the figures as JSON (the `runs` and `improvement_percent` of `wagon simulate --json`).
     #[arg(long)]
     pub json: bool,
@@ -725,6 +729,28 @@ impl RunData {
         })
     }
 
+    /// The running comfort figures of the coach and the bogie over the last `window_s` seconds of
+    /// the run (the Wk filter run from the first row): what `/ride/comfort` says at the last step.
+    pub fn running_comfort(&self, window_s: f64) -> Result<Vec<(&'static str, WindowComfort)>> {
+        REPORTED_BODIES
+            .iter()
+            .map(|&name| {
+                let body = if name == BODY_NAMES[COACH] {
+                    &self.series.coach
+                } else {
+                    &self.series.bogie
+                };
+                RunningComfort::of_series(&body.acceleration, self.sample_rate(), window_s)
+                    .map(|f| (name, f))
+                    .map_err(|source| AnalyzeError::Figures {
+                        path: self.source.clone(),
+                        run: self.info.run.clone(),
+                        source,
+                    })
+            })
+            .collect()
+    }
+
     /// Notes on what the input lacked that do not stop the figures (refused, duplicate or late
     /// messages; steps missing on the other topics).
     pub fn notes(&self) -> Vec<String> {
@@ -987,6 +1013,10 @@ pub struct AnalyzedRun {
     pub settle_after: f64,
     pub band: f64,
     pub figures: RunFigures,
+    /// Window of `running_comfort`, s.
+    pub comfort_window: f64,
+    /// Per reported body, the comfort figures of the last window.
+    pub running_comfort: Vec<(&'static str, WindowComfort)>,
 }
 
 /// The JSON `analyze --json` prints: `bags` (what each bag held), `runs` (name, coupling, bodies
@@ -995,7 +1025,7 @@ pub struct AnalyzedRun {
 pub fn json_report(runs: &[AnalyzedRun], figures_written: &[PathBuf]) -> Result<serde_json::Value> {
     let bags = runs
         .iter()
-        .map(|r| {
+        .map(|r| -> Result<serde_json::Value> {
             let d = &r.data;
             let signals: serde_json::Map<_, _> = d
                 .signals
@@ -1008,7 +1038,7 @@ pub fn json_report(runs: &[AnalyzedRun], figures_written: &[PathBuf]) -> Result<
                     )
                 })
                 .collect();
-            json!({
+            Ok(json!({
                 "path": d.source.display().to_string(),
                 "scenario": d.info.scenario,
                 "run": d.info.run,
@@ -1024,9 +1054,14 @@ pub fn json_report(runs: &[AnalyzedRun], figures_written: &[PathBuf]) -> Result<
                 "duplicates": d.duplicates,
                 "late": d.late,
                 "csv": d.csv.as_ref().map(|p| p.display().to_string()),
-            })
+                "running_comfort": {
+                    "window_s": r.comfort_window,
+                    "at": d.series.time.last(),
+                    "bodies": r.running_comfort.iter().map(|(n, f)| Ok((n.to_string(), serde_json::to_value(f)?))).collect::<std::result::Result<serde_json::Map<_, _>, serde_json::Error>>()?,
+                },
+            }))
         })
-        .collect::<Vec<_>>();
+        .collect::<Result<Vec<_>>>()?;
     let figures: Vec<RunFigures> = runs.iter().map(|r| r.figures.clone()).collect();
     let runs_json = figures
         .iter()
@@ -1049,6 +1084,12 @@ pub fn json_report(runs: &[AnalyzedRun], figures_written: &[PathBuf]) -> Result<
 
 /// Reads the bag(s) of `args`, writes CSVs and figures if asked, and returns what was analysed.
 pub fn analyze_bags(args: &AnalyzeArgs) -> Result<(Vec<AnalyzedRun>, Vec<PathBuf>)> {
+    if !(args.comfort_window.is_finite() && args.comfort_window > 0.0) {
+        return Err(AnalyzeError::Usage(format!(
+            "--comfort-window {}: must be a finite number of seconds > 0",
+            args.comfort_window
+        )));
+    }
     for (what, v) in [("--settle-after", args.settle_after), ("--band", args.band)] {
         if let Some(v) = v {
             if !(v.is_finite() && v >= 0.0) || (what == "--band" && v == 0.0) {
@@ -1090,11 +1131,14 @@ pub fn analyze_bags(args: &AnalyzeArgs) -> Result<(Vec<AnalyzedRun>, Vec<PathBuf
             .or(data.info.settling_band)
             .unwrap_or(DEFAULT_SETTLING_BAND);
         let figures = data.figures(settle_after, band)?;
+        let running_comfort = data.running_comfort(args.comfort_window)?;
         runs.push(AnalyzedRun {
             data,
             settle_after,
             band,
             figures,
+            comfort_window: args.comfort_window,
+            running_comfort,
         });
     }
     let written = match &args.plot {
@@ -1142,6 +1186,18 @@ pub fn analyze_to(args: &AnalyzeArgs, out: &mut dyn Write) -> Result<()> {
             r.settle_after,
             r.band
         )?;
+        for (body, f) in &r.running_comfort {
+            writeln!(
+                out,
+                "  {body}, last {} s (as /ride/comfort): Wk RMS {:.4} m/s² ({}), Sperling Wz {}, peak {:.4} m/s², RMS {:.4} m/s²",
+                f.window_s,
+                f.weighted_rms_wk,
+                f.label,
+                f.sperling_wz.map_or("-".into(), |w| format!("{w:.3}")),
+                f.peak,
+                f.rms
+            )?;
+        }
     }
     writeln!(out)?;
     let figures: Vec<RunFigures> = runs.iter().map(|r| r.figures.clone()).collect();

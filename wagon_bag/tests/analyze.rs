@@ -271,6 +271,7 @@ fn args(bag: &Path) -> AnalyzeArgs {
         csv: None,
         settle_after: None,
         band: None,
+        comfort_window: ride_comfort::DEFAULT_COMFORT_WINDOW_S,
         json: false,
     }
 }

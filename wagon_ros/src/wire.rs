@@ -5,7 +5,11 @@
 
 use thiserror::Error;
 
-use crate::msg::{Header, Imu, JointState, Time, WrenchStamped};
+use ride_comfort::{ComfortLabel, WindowComfort};
+
+use crate::msg::{
+    DiagnosticArray, DiagnosticStatus, Header, Imu, JointState, KeyValue, Time, WrenchStamped,
+};
 use crate::topics::{BODY_NAMES, WHEEL_NAMES};
 
 /// Frame of the coach's signals (accelerometer, actuator force).
@@ -42,6 +46,13 @@ pub enum WireError {
         topic: &'static str,
         field: String,
         value: f64,
+    },
+    #[error("{topic}: status `{status}`: value `{key}` {problem}")]
+    BadDiagnosticValue {
+        topic: &'static str,
+        status: String,
+        key: &'static str,
+        problem: String,
     },
     #[error("{topic}: stamp {sec} s {nanosec} ns is not a valid sim time")]
     BadStamp {
@@ -182,6 +193,113 @@ pub fn parse_force(topic: &'static str, msg: &WrenchStamped) -> Result<(u64, f64
     Ok((stamp, finite(topic, "wrench.force.z", msg.wrench.force.z)?))
 }
 
+/// `/ride/comfort` status names end with this, after the body: `coach ride comfort`.
+pub const RIDE_COMFORT_SUFFIX: &str = " ride comfort";
+
+/// Keys of the values of a `/ride/comfort` status, in order. Numbers are written with Rust's
+/// shortest round-trip formatting, so `float(value)` in Python gives the computed `f64` exactly.
+pub mod comfort_keys {
+    pub const WEIGHTED_RMS_WK: &str = "weighted_rms_wk_m_s2";
+    pub const LABEL: &str = "comfort_label";
+    pub const SPERLING_WZ: &str = "sperling_wz";
+    pub const PEAK: &str = "peak_m_s2";
+    pub const RMS: &str = "rms_m_s2";
+    pub const WINDOW: &str = "window_s";
+    pub const SAMPLES: &str = "samples";
+}
+
+/// `/ride/comfort`: one `DiagnosticStatus` per body (`coach ride comfort`, ...; hardware_id = the
+/// body) with the figures of its last window as values. Level OK while the ISO 2631-1 label is
+/// better than *uncomfortable* (Wk RMS below 0.8 m/s²), WARN from there on.
+pub fn ride_comfort_message(stamp: Time, bodies: &[(&str, WindowComfort)]) -> DiagnosticArray {
+    let status = bodies
+        .iter()
+        .map(|(body, f)| {
+            use comfort_keys::*;
+            let number = |x: f64| format!("{x}");
+            DiagnosticStatus {
+                level: if f.label >= ComfortLabel::Uncomfortable {
+                    DiagnosticStatus::WARN
+                } else {
+                    DiagnosticStatus::OK
+                },
+                name: format!("{body}{RIDE_COMFORT_SUFFIX}"),
+                message: format!(
+                    "{} (Wk RMS {:.3} m/s² over {} s)",
+                    f.label, f.weighted_rms_wk, f.window_s
+                ),
+                hardware_id: body.to_string(),
+                values: vec![
+                    KeyValue::new(WEIGHTED_RMS_WK, number(f.weighted_rms_wk)),
+                    KeyValue::new(LABEL, f.label.id()),
+                    KeyValue::new(SPERLING_WZ, f.sperling_wz.map_or("nan".into(), number)),
+                    KeyValue::new(PEAK, number(f.peak)),
+                    KeyValue::new(RMS, number(f.rms)),
+                    KeyValue::new(WINDOW, number(f.window_s)),
+                    KeyValue::new(SAMPLES, f.samples.to_string()),
+                ],
+            }
+        })
+        .collect();
+    DiagnosticArray {
+        header: Header::new(stamp, ""),
+        status,
+    }
+}
+
+/// (stamp ns, per body its name and figures) of a `/ride/comfort` message; statuses that are not
+/// ride comfort (other nodes may share a diagnostics topic) are skipped.
+pub fn parse_ride_comfort(
+    msg: &DiagnosticArray,
+) -> Result<(u64, Vec<(String, WindowComfort)>), WireError> {
+    const TOPIC: &str = "/ride/comfort";
+    let stamp = stamp_ns(TOPIC, &msg.header)?;
+    let mut bodies = Vec::new();
+    for s in &msg.status {
+        let Some(body) = s.name.strip_suffix(RIDE_COMFORT_SUFFIX) else {
+            continue;
+        };
+        let bad = |key: &'static str, problem: String| WireError::BadDiagnosticValue {
+            topic: TOPIC,
+            status: s.name.clone(),
+            key,
+            problem,
+        };
+        let text = |key: &'static str| {
+            s.values
+                .iter()
+                .find(|kv| kv.key == key)
+                .map(|kv| kv.value.as_str())
+                .ok_or_else(|| bad(key, "is missing".into()))
+        };
+        let number = |key: &'static str| -> Result<f64, WireError> {
+            let v = text(key)?;
+            v.parse::<f64>()
+                .map_err(|_| bad(key, format!("is `{v}`, not a number")))
+        };
+        use comfort_keys::*;
+        let label_id = text(LABEL)?;
+        let sperling = number(SPERLING_WZ)?;
+        let samples = text(SAMPLES)?;
+        bodies.push((
+            body.to_owned(),
+            WindowComfort {
+                samples: samples
+                    .parse()
+                    .map_err(|_| bad(SAMPLES, format!("is `{samples}`, not a count")))?,
+                window_s: number(WINDOW)?,
+                weighted_rms_wk: number(WEIGHTED_RMS_WK)?,
+                label: ComfortLabel::from_id(label_id)
+                    .ok_or_else(|| bad(LABEL, format!("is `{label_id}`, not a comfort label")))?,
+                sperling_wz: (!sperling.is_nan()).then_some(sperling),
+                peak: number(PEAK)?,
+                rms: number(RMS)?,
+            },
+        ));
+    }
+    Ok((stamp, bodies))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -248,6 +366,47 @@ mod tests {
         assert_eq!(
             parse_accelerometer("/coach/accelerometer", &a).unwrap(),
             (3, -0.5)
+        );
+    }
+
+    #[test]
+    fn ride_comfort_round_trips_exactly() {
+        let mut running = ride_comfort::RunningComfort::new(1000.0, 2.0).unwrap();
+        for i in 0..3000 {
+            running.push((i as f64 * 0.013).sin() * 4.0).unwrap();
+        }
+        let coach = running.figures();
+        let bogie = ride_comfort::RunningComfort::new(1000.0, 2.0)
+            .unwrap()
+            .figures();
+        let m = ride_comfort_message(
+            Time::from_nanos(3_000_000_000),
+            &[("coach", coach), ("bogie", bogie)],
+        );
+        assert_eq!(m.status[0].name, "coach ride comfort");
+        assert_eq!(m.status[0].level, DiagnosticStatus::WARN);
+        assert_eq!(m.status[1].level, DiagnosticStatus::OK);
+        let (stamp, parsed) = parse_ride_comfort(&m).unwrap();
+        assert_eq!(stamp, 3_000_000_000);
+        assert_eq!(
+            parsed,
+            vec![("coach".to_owned(), coach), ("bogie".to_owned(), bogie)]
+        );
+
+        let mut other = m.clone();
+        other.status.push(DiagnosticStatus {
+            name: "battery".into(),
+            ..Default::default()
+        });
+        assert_eq!(parse_ride_comfort(&other).unwrap().1.len(), 2);
+        let mut broken = m;
+        broken.status[0].values[0].value = "fast".into();
+        let e = parse_ride_comfort(&broken).unwrap_err().to_string();
+        assert!(
+            e.contains("coach ride comfort")
+                && e.contains("weighted_rms_wk_m_s2")
+                && e.contains("fast"),
+            "{e}"
         );
     }
 }

@@ -11,19 +11,25 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use futures::{FutureExt, StreamExt};
+use ride_comfort::RunningComfort;
 use smol::Timer;
 use wagon_plant::{
     seconds, Actuator, Coupling, Plant, PlantInputs, StateSpace, StepClock, WagonParameters, BOGIE,
     COACH,
 };
-use wagon_ros::msg::{Clock, Imu, JointState, Time, WrenchStamped};
+use wagon_ros::msg::{Clock, DiagnosticArray, Imu, JointState, Time, WrenchStamped};
 use wagon_ros::node::{ParamDecl, WagonNode};
 use wagon_ros::params::ParamValue;
 use wagon_ros::ros2_client::Publisher;
 use wagon_ros::{context_from_env, topics, wire, RosArgs};
 
 /// Parameters that are read once at start (the step grid and the run's shape).
-const START_ONLY: [&str; 3] = ["physics_step", "control_period", "stepping"];
+const START_ONLY: [&str; 4] = [
+    "physics_step",
+    "control_period",
+    "stepping",
+    "comfort_window",
+];
 
 fn positive(v: &ParamValue) -> Result<(), String> {
     match v.as_f64() {
@@ -108,6 +114,12 @@ fn declarations() -> Vec<ParamDecl> {
             "resend_interval",
             0.5,
             "lockstep: re-publish an unanswered step after this long, s",
+        )
+        .check(positive),
+        ParamDecl::new(
+            "comfort_window",
+            ride_comfort::DEFAULT_COMFORT_WINDOW_S,
+            "/ride/comfort: window of the running comfort figures, s (read at start)",
         )
         .check(positive),
         ParamDecl::new(
@@ -207,6 +219,77 @@ impl Outputs {
             .await
             .map_err(|e| format!("cannot publish {}: {e:?}", topics::ACTUATOR_FORCE.name))?;
         Ok(())
+    }
+}
+
+/// `/ride/comfort`: running comfort figures of the coach and the bogie accelerometers (the samples
+/// the plant publishes, one per control step), published once per second of sim time.
+struct ComfortMonitor {
+    coach: RunningComfort,
+    bogie: RunningComfort,
+    next_publish_ns: u64,
+    publisher: Publisher<DiagnosticArray>,
+}
+
+impl ComfortMonitor {
+    const PUBLISH_PERIOD_NS: u64 = 1_000_000_000;
+
+    /// `None` (with a warning) when the control rate is too low for the Wk filter.
+    fn new(
+        publisher: Publisher<DiagnosticArray>,
+        sample_rate_hz: f64,
+        window_s: f64,
+    ) -> Result<Option<ComfortMonitor>, String> {
+        let make = || RunningComfort::new(sample_rate_hz, window_s);
+        match (make(), make()) {
+            (Ok(coach), Ok(bogie)) => Ok(Some(ComfortMonitor {
+                coach,
+                bogie,
+                next_publish_ns: Self::PUBLISH_PERIOD_NS,
+                publisher,
+            })),
+            (Err(ride_comfort::ComfortError::SampleRateTooLow { .. }), _) => {
+                log::warn!(
+                    "{}: not published: the control rate {sample_rate_hz} Hz is too low for the ISO 2631-1 Wk filter",
+                    topics::RIDE_COMFORT.name
+                );
+                Ok(None)
+            }
+            (Err(e), _) | (_, Err(e)) => Err(format!("parameter `comfort_window`: {e}")),
+        }
+    }
+
+    /// Adds step `stamp_ns`'s accelerations and publishes once a whole second of sim time is done.
+    async fn sample(&mut self, plant: &Plant, stamp_ns: u64) -> Result<(), String> {
+        let a = plant.motion().acceleration;
+        // The plant refuses non-finite states before they get here; a refused sample would be
+        // left out of the window, never integrated.
+        for (running, body) in [(&mut self.coach, COACH), (&mut self.bogie, BOGIE)] {
+            if let Err(e) = running.push(a[body]) {
+                log::warn!(
+                    "{}: sample at t = {} s left out: {e}",
+                    topics::RIDE_COMFORT.name,
+                    seconds(stamp_ns)
+                );
+            }
+        }
+        if stamp_ns < self.next_publish_ns {
+            return Ok(());
+        }
+        while self.next_publish_ns <= stamp_ns {
+            self.next_publish_ns += Self::PUBLISH_PERIOD_NS;
+        }
+        let message = wire::ride_comfort_message(
+            Time::from_nanos(stamp_ns),
+            &[
+                (wagon_ros::topics::BODY_NAMES[COACH], self.coach.figures()),
+                (wagon_ros::topics::BODY_NAMES[BOGIE], self.bogie.figures()),
+            ],
+        );
+        self.publisher
+            .async_publish(message)
+            .await
+            .map_err(|e| format!("cannot publish {}: {e:?}", topics::RIDE_COMFORT.name))
     }
 }
 
@@ -342,6 +425,12 @@ fn run() -> Result<(), String> {
         bogie: node.publisher(&topics::BOGIE_ACCELEROMETER).map_err(e)?,
         force: node.publisher(&topics::ACTUATOR_FORCE).map_err(e)?,
     };
+    let mut comfort = ComfortMonitor::new(
+        node.publisher(&topics::RIDE_COMFORT).map_err(e)?,
+        1.0 / clock.period(),
+        node.param_f64("comfort_window")
+            .unwrap_or(ride_comfort::DEFAULT_COMFORT_WINDOW_S),
+    )?;
     let rails = node.subscription(&topics::TRACK_IRREGULARITY).map_err(e)?;
     let commands = node
         .subscription(&topics::ACTUATOR_FORCE_COMMAND)
@@ -409,6 +498,9 @@ fn run() -> Result<(), String> {
                 }
             }
             outputs.publish(&plant, stamp).await?;
+            if let Some(c) = comfort.as_mut() {
+                c.sample(&plant, stamp_ns).await?;
+            }
             if last_step == Some(k) {
                 break;
             }
