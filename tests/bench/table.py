@@ -1,0 +1,128 @@
+"""Prints the benchmark table of tests/bench/run.sh from the JSON files of one run.
+
+Each file is either what `wagon_bench` prints (closed-loop, plant, tune) or a file of rows:
+
+    {"rows": [{"section": "dds", "id": "dds_rust", "name": "three Rust nodes", "reps": 3,
+               "median_s": 4.4, "median_cpu_s": null, "ratio_to": null,
+               "figure": "4581 steps/s", "note": "p50 171 µs"}, ...],
+     "versions": {"rclpy": "..."}}
+
+`section` groups rows (sections print in the order of SECTIONS, then any other in the order they
+come); `ratio_to` names the id of the row this one is compared with: the table prints how many
+times slower this row is than that one (CPU time when both rows have it, else wall time).
+`figure` and `note` are free text. A part added to run.sh writes such a file into the results
+directory and appears in the table.
+
+    python table.py RESULTS_DIR/*.json
+"""
+
+import json
+import sys
+
+SECTIONS = {
+    "closed_loop": "In process: the paper's PID closed loop (plant 1e-4 s, PID 1 ms)",
+    "plant": "In process: bare plant stepping",
+    "tune": "In process: Ziegler-Nichols tuner (wagon tune)",
+    "dds": "Over DDS: lockstep loop",
+    "recorder": "Recording",
+}
+
+
+def from_wagon_bench(doc):
+    name = doc["name"]
+    base = {k: doc.get(k) for k in ("reps", "median_s", "median_cpu_s")}
+    if name == "closed_loop":
+        return [dict(base, section="closed_loop", id="rust_closed_loop",
+                     name="Rust: wagon_bench (the project's stepper, as wagon simulate)",
+                     figure=f"{doc['physics_steps'] / doc['median_cpu_s'] / 1e6:.1f} M physics steps/CPU s",
+                     note=f"{doc['duration']:g} s of sim time, {doc['control_steps']} control steps")]
+    if name == "plant":
+        return [dict(base, section="plant", id="rust_plant",
+                     name="Rust: Plant::advance, exact ZOH, 12 states",
+                     steps_per_cpu_s=doc["steps_per_cpu_s"],
+                     figure=f"{doc['steps_per_cpu_s'] / 1e6:.1f} M steps/CPU s",
+                     note=f"{doc['physics_steps']} steps per repetition")]
+    if name == "tune":
+        return [dict(base, section="tune", id="rust_tune",
+                     name="Rust: find_ultimate_point (bracketing + bisection on the poles)",
+                     figure=f"Ku = {doc['ultimate_gain']:.3f}, Tu = {doc['ultimate_period']:.5f} s")]
+    raise ValueError(f"unknown wagon_bench result {name!r}")
+
+
+def load(paths):
+    rows, versions = [], {}
+    for path in paths:
+        with open(path) as f:
+            doc = json.load(f)
+        if "rows" in doc:
+            rows.extend(doc["rows"])
+            versions.update(doc.get("versions", {}))
+        else:
+            rows.extend(from_wagon_bench(doc))
+    return rows, versions
+
+
+def seconds(s):
+    if s is None:
+        return "—"
+    if s >= 1.0:
+        return f"{s:.2f} s"
+    if s >= 1e-3:
+        return f"{s * 1e3:.2f} ms"
+    return f"{s * 1e6:.1f} µs"
+
+
+def ratio(row, by_id):
+    ref = by_id.get(row.get("ratio_to"))
+    if ref is None:
+        return None, None
+    if row.get("median_cpu_s") and ref.get("median_cpu_s"):
+        return row["median_cpu_s"] / ref["median_cpu_s"], "CPU"
+    return row["median_s"] / ref["median_s"], "wall"
+
+
+def main(paths):
+    rows, versions = load(paths)
+    by_id = {r["id"]: r for r in rows}
+    order = list(SECTIONS) + [s for s in dict.fromkeys(r["section"] for r in rows) if s not in SECTIONS]
+    width = max(len(r["name"]) for r in rows)
+    for section in order:
+        part = [r for r in rows if r["section"] == section]
+        if not part:
+            continue
+        print(f"\n{SECTIONS.get(section, section)}")
+        print(f"  {'':{width}}  {'reps':>4}  {'median wall':>11}  {'median CPU':>11}  {'× slower':>9}  figure / note")
+        for r in part:
+            x, _ = ratio(r, by_id)
+            extra = "; ".join(v for v in (r.get("figure"), r.get("note")) if v)
+            if "max_abs_diff_m" in r:
+                extra = f"max |Δx1| {r['max_abs_diff_m']:.1e} m" + (f"; {extra}" if extra else "")
+            print(f"  {r['name']:{width}}  {r['reps']:>4}  {seconds(r['median_s']):>11}  "
+                  f"{seconds(r.get('median_cpu_s')):>11}  {'' if x is None else f'{x:,.1f}':>9}  {extra}")
+    checks = [r for r in rows if "max_abs_diff_m" in r]
+    if checks:
+        worst = max(checks, key=lambda r: r["max_abs_diff_m"])
+        print(f"\nAgreement on the coach displacement at every control step: worst max |Δx1| = "
+              f"{worst['max_abs_diff_m']:.1e} m ({worst['name']}), tolerance {worst['tolerance_m']:g} m: "
+              + ("all agree" if all(r["agrees"] for r in checks) else "DISAGREE"))
+    print("\nTargets of issue 7 (reported, not asserted):")
+    plant = by_id.get("rust_plant")
+    if plant:
+        rate = plant["steps_per_cpu_s"]
+        print(f"  plant stepping >= 20 M steps/s per core: {rate / 1e6:.1f} M "
+              f"({'met' if rate >= 20e6 else 'NOT met'})")
+    lsim = by_id.get("py_lsim_steps")
+    if lsim:
+        x, basis = ratio(lsim, by_id)
+        print(f"  >= 50x faster than scipy.signal.lsim on the closed loop: {x:,.0f}x ({basis} time; "
+              f"{'met' if x >= 50 else 'NOT met'})")
+    once = by_id.get("py_dlsim_once")
+    if once:
+        x, basis = ratio(once, by_id)
+        print(f"  (against the fastest SciPy route, dlsim on the 1 ms closed-loop LTI: {x:,.1f}x, {basis} time)")
+    if versions:
+        print("\n" + ", ".join(f"{k} {v}" for k, v in versions.items()))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
