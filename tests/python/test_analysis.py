@@ -9,6 +9,7 @@ namespace of tests/run.sh (conftest.py skips it elsewhere).
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -83,9 +84,17 @@ def paper(tmp_path_factory):
     collector = Collector(domain_id=domain).start()
     try:
         env = dict(os.environ, ROS_DOMAIN_ID=str(domain), RUST_LOG="warn", WAGON_BIN_DIR=str(bin_dir))
-        done = subprocess.run([binary("wagon"), "run", "paper", "--out", str(out)], env=env,
-                              capture_output=True, text=True, timeout=1200)
-        assert done.returncode == 0, f"wagon run paper failed:\n{done.stderr[-3000:]}"
+        proc = subprocess.Popen([binary("wagon"), "run", "paper", "--out", str(out)], env=env,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        # While the run goes on, read the collection as a live plot would (thread safety).
+        polls = []
+        while proc.poll() is None:
+            time.sleep(2.0)
+            now = collector.to_dataframes()
+            polls.append((collector.runs(), len(now["/wagon/state"]), collector.missing_stamps()))
+        stdout, stderr = proc.communicate(timeout=60)
+        done = SimpleNamespace(returncode=proc.returncode, stdout=stdout, stderr=stderr)
+        assert done.returncode == 0, f"wagon run paper failed:\n{stderr[-3000:]}"
         # Python may still be working through the reader's history when the run ends.
         assert collector.wait_idle(quiet=2.0, timeout=300)
         live = SimpleNamespace(
@@ -93,6 +102,8 @@ def paper(tmp_path_factory):
             frames=collector.all_runs(),
             missing=[collector.missing_stamps("/wagon/state", run=i, since_ns=0) for i in range(collector.runs())],
             duplicates=collector.duplicates(),
+            polls=polls,
+            error=collector.error,
         )
     finally:
         collector.stop()
@@ -254,7 +265,12 @@ def test_read_bag_reads_the_rosbag2_test_bags_with_test_msgs_types():
 
 def test_collector_got_every_step_of_wagon_state_and_the_bags_values(paper, frames):
     live = paper.live
+    assert live.error is None
     assert live.runs == 2, f"the collector saw {live.runs} runs"
+    # read while the run went on: growing, never a gap
+    assert len(live.polls) >= 3
+    assert any(0 < n < STEPS for _, n, _ in live.polls), live.polls
+    assert all(missing == [] for _, _, missing in live.polls)
     for i, run in enumerate(["passive", "pid"]):
         state = live.frames[i]["/wagon/state"]
         assert live.missing[i] == [], f"{run}: {len(live.missing[i])} steps lost, first {live.missing[i][:5]} ns"

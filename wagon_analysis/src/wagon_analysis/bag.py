@@ -432,14 +432,15 @@ class FrameBuilder:
         blocks = list(self.blocks)
         if self.pending:
             blocks.append(pd.DataFrame(list(self.pending), columns=list(self.keys)))
-        return np.asarray(self.times, dtype=np.int64), blocks
+        # np.array copies; np.asarray would be a view that stops the array.array from growing
+        return np.array(self.times, dtype=np.int64), blocks
 
 
 def frame_from_blocks(times_ns, blocks) -> pd.DataFrame:
     """DataFrame blocks and their rows' sim times (ns) as one DataFrame indexed by sim time in s
     (``time``)."""
     df = pd.concat(blocks, ignore_index=True) if blocks else pd.DataFrame()
-    df.index = pd.Index(np.asarray(times_ns, dtype=np.int64) / 1e9, name="time")
+    df.index = pd.Index(np.array(times_ns, dtype=np.int64) / 1e9, name="time")
     return df
 
 
@@ -474,6 +475,6 @@ def read_bag(path, topics: Iterable[str] | None = None) -> dict[str, pd.DataFram
             continue
         builder, logs = acc.get(name, (FrameBuilder(), array("q")))
         df = frame_from_blocks(*builder.snapshot())
-        df["log_time_ns"] = np.asarray(logs, dtype=np.int64)
+        df["log_time_ns"] = np.array(logs, dtype=np.int64)
         out[name] = df
     return out

@@ -28,6 +28,7 @@ Every rclpy process must keep DDS to itself: on a shared machine set
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 from array import array
@@ -79,7 +80,7 @@ class _Segment(FrameBuilder):
 
     def snapshot(self):
         times, blocks = super().snapshot()
-        return times, np.asarray(self.received)[: len(times)], blocks
+        return times, np.array(self.received)[: len(times)], blocks
 
 
 class _Topic:
@@ -170,6 +171,8 @@ class Collector:
                 self._executor.spin_once(timeout_sec=0.05)
         except Exception as e:  # e.g. the context was shut down from outside
             self.error = e
+            if not self._stopping.is_set():
+                print(f"wagon_analysis.Collector: stopped collecting: {type(e).__name__}: {e}", file=sys.stderr)
 
     def stop(self):
         """Stops spinning and closes the node; what was collected stays available."""
@@ -344,7 +347,7 @@ class Collector:
         the smallest stamp step seen): the messages lost."""
         with self._lock:
             seg = self._segments_of_run(run).get(topic)
-            times = np.asarray(seg.times, dtype=np.int64) if seg is not None else np.zeros(0, np.int64)
+            times = np.array(seg.times, dtype=np.int64) if seg is not None else np.zeros(0, np.int64)
         if len(times) < 2:
             return []
         step = int(period_ns or np.diff(times).min())
