@@ -182,8 +182,23 @@ impl Plant {
             return Ok(());
         }
         let start = self.state;
-        for _ in 0..count {
-            self.step_unchecked(inputs);
+        if let Some((ad, bd)) = &self.zero_order_hold {
+            // The inputs are held over all `count` steps, so B_d·u is the same for each: computed
+            // once here instead of once per step (the same vector, so the same result to the bit).
+            let command = self.effective_command(inputs);
+            let bu = bd * input(inputs.rail_heights, command);
+            let mut x = self.state;
+            for _ in 0..count {
+                x = zoh_step(ad, &x, &bu);
+            }
+            self.state = x;
+            self.actuator_force = command;
+            self.last_inputs = *inputs;
+            self.steps_taken += u64::from(count);
+        } else {
+            for _ in 0..count {
+                self.rk4_step(inputs);
+            }
         }
         let span = count as f64 * self.physics_step;
         for (i, a) in self.mean_acceleration.iter_mut().enumerate() {
@@ -192,16 +207,10 @@ impl Plant {
         Ok(())
     }
 
-    #[inline]
-    fn step_unchecked(&mut self, inputs: &PlantInputs) {
+    /// One RK4 step (an actuator with lag or limits) with `inputs` held over it.
+    fn rk4_step(&mut self, inputs: &PlantInputs) {
         let command = self.effective_command(inputs);
-        if let Some((ad, bd)) = &self.zero_order_hold {
-            let u = input(inputs.rail_heights, command);
-            self.state = ad * self.state + bd * u;
-            self.actuator_force = command;
-        } else {
-            self.rk4(inputs.rail_heights, command);
-        }
+        self.rk4(inputs.rail_heights, command);
         self.last_inputs = *inputs;
         self.steps_taken += 1;
     }
@@ -269,6 +278,28 @@ impl Plant {
     }
 }
 
+/// One exact zero-order-hold step, A_d·x + B_d·u with B_d·u given: the same sums in the same
+/// order as nalgebra's `ad * x + bu` (column by column, then the input term), so the same result to
+/// the bit, without its generic product's call and copies (a third of the stepper's instructions).
+#[inline]
+fn zoh_step(ad: &StateMatrix, x: &State, bu: &State) -> State {
+    let a = &ad.data.0;
+    let x = &x.data.0[0];
+    let mut y = [0.0; STATE_COUNT];
+    for i in 0..STATE_COUNT {
+        y[i] = a[0][i] * x[0];
+    }
+    for j in 1..STATE_COUNT {
+        for i in 0..STATE_COUNT {
+            y[i] += a[j][i] * x[j];
+        }
+    }
+    for i in 0..STATE_COUNT {
+        y[i] += bu[i];
+    }
+    State::from(y)
+}
+
 /// Zero-order-hold discretisation through the exponential of the augmented matrix
 /// [[A, B], [0, 0]]·h, whose top blocks are e^{A·h} and ∫₀ʰ e^{A·τ}dτ·B (Van Loan).
 fn discretise(a: &StateMatrix, b: &InputMatrix, h: f64) -> (StateMatrix, InputMatrix) {
@@ -294,6 +325,46 @@ impl From<Input> for PlantInputs {
         Self {
             rail_heights: [u[0], u[1], u[2], u[3]],
             force_command: u[FORCE_INPUT],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::WagonParameters;
+
+    /// `advance` computes B_d·u once per call and the product by hand: still exactly what
+    /// nalgebra's `ad * x + bd * u` gives at every step.
+    #[test]
+    fn zoh_stepping_is_nalgebras_product_to_the_bit() {
+        for coupling in [Coupling::Passive, Coupling::Physical, Coupling::Paper] {
+            let model = StateSpace::new(WagonParameters::default(), coupling).unwrap();
+            let mut plant = Plant::new(model, Actuator::default(), 1e-4).unwrap();
+            let (ad, bd) = plant.zero_order_hold.unwrap();
+            let mut x = State::zeros();
+            for k in 0..200 {
+                let inputs = PlantInputs {
+                    rail_heights: [0.01 * k as f64, -0.002, 0.003 * (k % 7) as f64, 1.0],
+                    force_command: 1e5 * (k as f64 * 0.1).sin(),
+                };
+                plant.advance(&inputs, 10).unwrap();
+                let u = input(inputs.rail_heights, plant.effective_command(&inputs));
+                for _ in 0..10 {
+                    x = ad * x + bd * u;
+                }
+                let same = plant
+                    .state
+                    .iter()
+                    .zip(x.iter())
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(
+                    same,
+                    "{coupling:?}, control step {k}: {:?} vs {:?}",
+                    plant.state, x
+                );
+            }
+            assert_eq!(plant.steps_taken(), 2000);
         }
     }
 }
