@@ -8,3 +8,4 @@
 pub mod run;
 pub mod scenario;
 pub mod simulate;
+pub mod simulated_bag;

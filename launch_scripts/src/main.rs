@@ -39,6 +39,13 @@ enum Command {
         /// acceleration against time, coach-acceleration PSD) as PNG files into this directory.
         #[arg(long, value_name = "DIR")]
         plot: Option<PathBuf>,
+        /// Write each run as the bag `wagon run` would record (`DIR/<run>/bag/`, every topic as
+        /// the nodes publish it; log time = start of writing + sim time).
+        #[arg(long, value_name = "DIR")]
+        bag: Option<PathBuf>,
+        /// Chunk compression of `--bag`: none, zstd or lz4.
+        #[arg(long, value_name = "C", default_value = "none", value_parser = parse_compression)]
+        bag_compression: wagon_bag::Compression,
     },
     /// Run a scenario as separate node processes over DDS (track_input, wagon_plant,
     /// pid_controller) in lockstep, record every topic of each run to a bag
@@ -110,7 +117,15 @@ fn main() -> ExitCode {
             json,
             trace_csv,
             plot,
-        } => cmd_simulate(&scenario, json, trace_csv.as_deref(), plot.as_deref()),
+            bag,
+            bag_compression,
+        } => cmd_simulate(
+            &scenario,
+            json,
+            trace_csv.as_deref(),
+            plot.as_deref(),
+            bag.as_deref().map(|d| (d, bag_compression)),
+        ),
         Command::Run {
             scenario,
             out,
@@ -165,9 +180,20 @@ fn cmd_simulate(
     json: bool,
     trace_csv: Option<&Path>,
     plot: Option<&Path>,
+    bag: Option<(&Path, wagon_bag::Compression)>,
 ) -> Result<()> {
     let scenario = Scenario::load(name)?;
     let traces = simulate(&scenario)?;
+    if let Some((dir, compression)) = bag {
+        for t in &traces {
+            let written = launch_scripts::simulated_bag::write_bag(&scenario, t, dir, compression)?;
+            eprintln!(
+                "wagon simulate: run `{}` written to {}",
+                t.run.name,
+                written.display()
+            );
+        }
+    }
     let figures: Vec<RunFigures> = traces
         .iter()
         .map(|t| t.figures(scenario.settle_after, scenario.settling_band))
@@ -424,4 +450,13 @@ fn cmd_modes(name: &str, coupling: Coupling, json: bool) -> Result<()> {
         );
     }
     Ok(())
+}
+
+fn parse_compression(s: &str) -> std::result::Result<wagon_bag::Compression, String> {
+    match s {
+        "none" => Ok(wagon_bag::Compression::None),
+        other => wagon_bag::Compression::from_mcap_name(other)
+            .filter(|c| *c != wagon_bag::Compression::None)
+            .ok_or_else(|| format!("`{other}`: must be none, zstd or lz4")),
+    }
 }

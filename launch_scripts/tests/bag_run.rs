@@ -558,3 +558,48 @@ fn ride_comfort_at_the_end_equals_analyze_of_the_bag() {
         }
     }
 }
+
+/// `wagon simulate paper --bag` writes the bags `wagon run paper` records: per topic the same
+/// messages, byte for byte, in the same order (a step the plant re-sent while its peers were
+/// still starting is in the run's bag twice, identical; it is counted once here).
+#[test]
+fn simulate_bag_holds_the_messages_of_the_run_byte_for_byte() {
+    require_netns!();
+    let p = paper();
+    let simulated = p.dir.join("simulated_bags");
+    check(
+        Command::new(wagon())
+            .args(["simulate", "paper", "--bag"])
+            .arg(&simulated)
+            .output()
+            .unwrap(),
+        "wagon simulate paper --bag",
+    );
+    let by_topic = |path: &Path| {
+        let bag = wagon_bag::Bag::open(path).unwrap();
+        let mut out: BTreeMap<String, Vec<Vec<u8>>> = BTreeMap::new();
+        for m in bag.messages() {
+            let m = m.unwrap();
+            let list = out.entry(m.topic.to_string()).or_default();
+            if list.last() != Some(&m.data) {
+                list.push(m.data);
+            }
+        }
+        out
+    };
+    for run in ["passive", "pid"] {
+        let from_run = by_topic(&p.bag(run));
+        let from_simulate = by_topic(&simulated.join(run).join("bag"));
+        assert_eq!(
+            from_run.keys().collect::<Vec<_>>(),
+            from_simulate.keys().collect::<Vec<_>>(),
+            "{run}"
+        );
+        for (topic, messages) in &from_run {
+            let other = &from_simulate[topic];
+            assert_eq!(messages.len(), other.len(), "{run} {topic}");
+            let first_difference = messages.iter().zip(other).position(|(a, b)| a != b);
+            assert_eq!(first_difference, None, "{run} {topic}");
+        }
+    }
+}

@@ -55,7 +55,7 @@ mod weighting;
 pub use error::ComfortError;
 pub use label::ComfortLabel;
 pub use psd::{hann_window, welch_psd, Psd};
-pub use running::{RunningComfort, WindowComfort, DEFAULT_COMFORT_WINDOW_S};
+pub use running::{PeriodicComfort, RunningComfort, WindowComfort, DEFAULT_COMFORT_WINDOW_S};
 pub use sperling::{sperling_vertical_factor, sperling_wz, sperling_wz_of_sine};
 pub use time_domain::{peak_abs, rms, settling_time, settling_time_from};
 pub use weighting::{weighted_rms, UpwardStep, Weighting, WeightingFilter, WeightingParameters};

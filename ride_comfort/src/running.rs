@@ -213,6 +213,77 @@ impl RunningComfort {
     }
 }
 
+/// Running comfort of several bodies, reported once per `period_ns` of sim time: what the plant
+/// publishes on `/ride/comfort` and `wagon simulate --bag` writes, from one schedule.
+#[derive(Debug, Clone)]
+pub struct PeriodicComfort {
+    bodies: Vec<(&'static str, RunningComfort)>,
+    period_ns: u64,
+    next_ns: u64,
+}
+
+impl PeriodicComfort {
+    /// One [`RunningComfort`] per body of `bodies`, figures due every `period_ns` (from
+    /// `period_ns` on, not at time 0).
+    ///
+    /// # Errors
+    /// As [`RunningComfort::new`], and [`ComfortError::InvalidParameter`] for a zero period.
+    pub fn new(
+        bodies: &[&'static str],
+        sample_rate_hz: f64,
+        window_s: f64,
+        period_ns: u64,
+    ) -> Result<Self, ComfortError> {
+        if period_ns == 0 {
+            return Err(ComfortError::InvalidParameter {
+                name: "period_ns",
+                value: 0.0,
+                reason: "the reporting period must be > 0",
+            });
+        }
+        Ok(PeriodicComfort {
+            bodies: bodies
+                .iter()
+                .map(|&b| Ok((b, RunningComfort::new(sample_rate_hz, window_s)?)))
+                .collect::<Result<_, ComfortError>>()?,
+            period_ns,
+            next_ns: period_ns,
+        })
+    }
+
+    /// Adds the samples of sim time `stamp_ns` (one per body, in the order of `bodies`, m/s²) and
+    /// returns the figures if a report is due: at the first sample at or after each multiple of
+    /// the period. A non-finite sample is left out of its body's window (its error is returned in
+    /// the second element, by body).
+    pub fn push(
+        &mut self,
+        stamp_ns: u64,
+        samples: &[f64],
+    ) -> (
+        Option<Vec<(&'static str, WindowComfort)>>,
+        Vec<(&'static str, ComfortError)>,
+    ) {
+        let mut refused = Vec::new();
+        for ((body, running), &a) in self.bodies.iter_mut().zip(samples) {
+            if let Err(e) = running.push(a) {
+                refused.push((*body, e));
+            }
+        }
+        if stamp_ns < self.next_ns {
+            return (None, refused);
+        }
+        while self.next_ns <= stamp_ns {
+            self.next_ns += self.period_ns;
+        }
+        let figures = self
+            .bodies
+            .iter()
+            .map(|(body, running)| (*body, running.figures()))
+            .collect();
+        (Some(figures), refused)
+    }
+}
+
 /// The samples of a ring buffer as one slice-able vector (the batch functions take slices).
 fn contiguous(buffer: &VecDeque<f64>) -> Vec<f64> {
     buffer.iter().copied().collect()

@@ -141,3 +141,28 @@ fn figures_and_of_series_agree_with_the_getters() {
     let short = RunningComfort::new(fs, 5.0).unwrap().figures();
     assert_eq!((short.samples, short.sperling_wz), (0, None));
 }
+
+/// Reports fall due at the first sample at or after each whole period, with the figures of
+/// every sample so far; a bad sample is left out and reported.
+#[test]
+fn periodic_comfort_reports_once_per_period() {
+    let mut p = ride_comfort::PeriodicComfort::new(&["coach", "bogie"], 1000.0, 1.0, 1_000_000_000)
+        .unwrap();
+    let mut reference = RunningComfort::new(1000.0, 1.0).unwrap();
+    let mut due_at = Vec::new();
+    // 3 ms steps: 1 s is not a multiple, so reports come at 1.002 s, 2.001 s, 3.0 s.
+    for k in 0..=1000u64 {
+        let a = (k as f64 * 0.05).sin();
+        reference.push(a).unwrap();
+        let bogie = if k == 10 { f64::NAN } else { -a };
+        let (due, refused) = p.push(k * 3_000_000, &[a, bogie]);
+        assert_eq!(refused.len(), usize::from(k == 10));
+        if let Some(figures) = due {
+            assert_eq!(figures[0], ("coach", reference.figures()));
+            due_at.push(k * 3);
+        }
+    }
+    assert_eq!(due_at, [1002, 2001, 3000]);
+    assert!(ride_comfort::PeriodicComfort::new(&["coach"], 1000.0, 1.0, 0).is_err());
+    assert!(ride_comfort::PeriodicComfort::new(&["coach"], 100.0, 1.0, 1).is_err());
+}

@@ -188,6 +188,17 @@ enum Value {
     Rails([f64; 4]),
 }
 
+/// A message of a wagon topic decoded for an [`Assembler`] (on any thread), or why it was refused;
+/// nothing for other topics.
+pub struct Decoded(Option<(Signal, std::result::Result<(u64, Value), String>)>);
+
+impl Decoded {
+    /// Decodes `data` (CDR with its header) of `topic`.
+    pub fn new(topic: &str, data: &[u8]) -> Decoded {
+        Decoded(Signal::of_topic(topic).map(|signal| (signal, decode(signal, data))))
+    }
+}
+
 /// Decodes a serialized message (CDR with its header) of `signal` into (stamp ns, value), with
 /// the parsers the nodes use; the error says why the message was refused.
 fn decode(signal: Signal, data: &[u8]) -> std::result::Result<(u64, Value), String> {
@@ -448,7 +459,12 @@ impl Assembler {
     /// Takes one serialized message (CDR with its encapsulation header) of `topic`; messages of
     /// other topics are ignored. Errors only when a CSV row cannot be written.
     pub fn push(&mut self, topic: &str, data: &[u8]) -> Result<()> {
-        let Some(signal) = Signal::of_topic(topic) else {
+        self.push_decoded(Decoded::new(topic, data))
+    }
+
+    /// As [`Assembler::push`], for a message decoded beforehand (on another thread).
+    pub fn push_decoded(&mut self, decoded: Decoded) -> Result<()> {
+        let Some((signal, decoded)) = decoded.0 else {
             return Ok(());
         };
         let i = signal.index();
@@ -456,7 +472,7 @@ impl Assembler {
         if !self.expected[i] {
             return Ok(());
         }
-        let (stamp, value) = match decode(signal, data) {
+        let (stamp, value) = match decoded {
             Ok(v) => v,
             Err(why) => {
                 self.refuse(why);
@@ -962,13 +978,17 @@ impl BagRun {
             .iter()
             .map(|s| s.topic().name.to_owned())
             .collect();
-        for m in self.bag.messages_with(ReadOptions {
-            topics: Some(topics),
-            ..ReadOptions::default()
-        }) {
-            let m = m?;
-            a.push(&m.topic, &m.data)?;
-        }
+        // Decoding runs on the reader thread, the rows on this one.
+        let bag = &self.bag;
+        self.bag
+            .messages_with(ReadOptions {
+                topics: Some(topics),
+                ..ReadOptions::default()
+            })
+            .for_each_mapped(
+                |topic, data| Decoded::new(&bag.topics()[topic].name, data),
+                |_, decoded| a.push_decoded(decoded),
+            )?;
         a.finish()
     }
 }

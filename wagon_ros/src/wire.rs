@@ -75,13 +75,19 @@ pub fn stamp_ns(topic: &'static str, header: &Header) -> Result<u64, WireError> 
     Ok(t.to_nanos() as u64)
 }
 
-fn finite(topic: &'static str, field: impl Into<String>, value: f64) -> Result<f64, WireError> {
+/// `value` if finite; the field's name is only built for the error (this runs for every value of
+/// every message a bag analysis reads).
+fn finite<F: Into<String>>(
+    topic: &'static str,
+    field: impl FnOnce() -> F,
+    value: f64,
+) -> Result<f64, WireError> {
     if value.is_finite() {
         Ok(value)
     } else {
         Err(WireError::NotFinite {
             topic,
-            field: field.into(),
+            field: field().into(),
             value,
         })
     }
@@ -122,7 +128,7 @@ fn joints<const N: usize>(
                 name,
                 got: msg.name.clone(),
             })?;
-        *slot = finite(topic, format!("{field}[{name}]"), values[i])?;
+        *slot = finite(topic, || format!("{field}[{name}]"), values[i])?;
     }
     Ok(out)
 }
@@ -178,7 +184,7 @@ pub fn parse_accelerometer(topic: &'static str, msg: &Imu) -> Result<(u64, f64),
     let stamp = stamp_ns(topic, &msg.header)?;
     Ok((
         stamp,
-        finite(topic, "linear_acceleration.z", msg.linear_acceleration.z)?,
+        finite(topic, || "linear_acceleration.z", msg.linear_acceleration.z)?,
     ))
 }
 
@@ -190,8 +196,14 @@ pub fn force_message(stamp: Time, force: f64) -> WrenchStamped {
 /// (stamp ns, force.z) of a force message.
 pub fn parse_force(topic: &'static str, msg: &WrenchStamped) -> Result<(u64, f64), WireError> {
     let stamp = stamp_ns(topic, &msg.header)?;
-    Ok((stamp, finite(topic, "wrench.force.z", msg.wrench.force.z)?))
+    Ok((
+        stamp,
+        finite(topic, || "wrench.force.z", msg.wrench.force.z)?,
+    ))
 }
+
+/// `/ride/comfort` is published once per this much sim time, ns.
+pub const RIDE_COMFORT_PERIOD_NS: u64 = 1_000_000_000;
 
 /// `/ride/comfort` status names end with this, after the body: `coach ride comfort`.
 pub const RIDE_COMFORT_SUFFIX: &str = " ride comfort";

@@ -11,11 +11,11 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use futures::{FutureExt, StreamExt};
-use ride_comfort::RunningComfort;
+use ride_comfort::PeriodicComfort;
 use smol::Timer;
 use wagon_plant::{
-    seconds, Actuator, Coupling, Plant, PlantInputs, StateSpace, StepClock, WagonParameters, BOGIE,
-    COACH,
+    seconds, Actuator, Coupling, Plant, PlantInputs, StateSpace, StepClock, WagonParameters,
+    BODY_NAMES, BOGIE, COACH,
 };
 use wagon_ros::msg::{Clock, DiagnosticArray, Imu, JointState, Time, WrenchStamped};
 use wagon_ros::node::{ParamDecl, WagonNode};
@@ -225,69 +225,55 @@ impl Outputs {
 /// `/ride/comfort`: running comfort figures of the coach and the bogie accelerometers (the samples
 /// the plant publishes, one per control step), published once per second of sim time.
 struct ComfortMonitor {
-    coach: RunningComfort,
-    bogie: RunningComfort,
-    next_publish_ns: u64,
+    figures: PeriodicComfort,
     publisher: Publisher<DiagnosticArray>,
 }
 
 impl ComfortMonitor {
-    const PUBLISH_PERIOD_NS: u64 = 1_000_000_000;
-
     /// `None` (with a warning) when the control rate is too low for the Wk filter.
     fn new(
         publisher: Publisher<DiagnosticArray>,
         sample_rate_hz: f64,
         window_s: f64,
     ) -> Result<Option<ComfortMonitor>, String> {
-        let make = || RunningComfort::new(sample_rate_hz, window_s);
-        match (make(), make()) {
-            (Ok(coach), Ok(bogie)) => Ok(Some(ComfortMonitor {
-                coach,
-                bogie,
-                next_publish_ns: Self::PUBLISH_PERIOD_NS,
-                publisher,
-            })),
-            (Err(ride_comfort::ComfortError::SampleRateTooLow { .. }), _) => {
+        let bodies = [BODY_NAMES[COACH], BODY_NAMES[BOGIE]];
+        match PeriodicComfort::new(
+            &bodies,
+            sample_rate_hz,
+            window_s,
+            wire::RIDE_COMFORT_PERIOD_NS,
+        ) {
+            Ok(figures) => Ok(Some(ComfortMonitor { figures, publisher })),
+            Err(ride_comfort::ComfortError::SampleRateTooLow { .. }) => {
                 log::warn!(
                     "{}: not published: the control rate {sample_rate_hz} Hz is too low for the ISO 2631-1 Wk filter",
                     topics::RIDE_COMFORT.name
                 );
                 Ok(None)
             }
-            (Err(e), _) | (_, Err(e)) => Err(format!("parameter `comfort_window`: {e}")),
+            Err(e) => Err(format!("parameter `comfort_window`: {e}")),
         }
     }
 
     /// Adds step `stamp_ns`'s accelerations and publishes once a whole second of sim time is done.
     async fn sample(&mut self, plant: &Plant, stamp_ns: u64) -> Result<(), String> {
         let a = plant.motion().acceleration;
-        // The plant refuses non-finite states before they get here; a refused sample would be
-        // left out of the window, never integrated.
-        for (running, body) in [(&mut self.coach, COACH), (&mut self.bogie, BOGIE)] {
-            if let Err(e) = running.push(a[body]) {
-                log::warn!(
-                    "{}: sample at t = {} s left out: {e}",
-                    topics::RIDE_COMFORT.name,
-                    seconds(stamp_ns)
-                );
-            }
+        let (due, refused) = self.figures.push(stamp_ns, &[a[COACH], a[BOGIE]]);
+        for (body, e) in refused {
+            log::warn!(
+                "{}: {body} sample at t = {} s left out: {e}",
+                topics::RIDE_COMFORT.name,
+                seconds(stamp_ns)
+            );
         }
-        if stamp_ns < self.next_publish_ns {
+        let Some(bodies) = due else {
             return Ok(());
-        }
-        while self.next_publish_ns <= stamp_ns {
-            self.next_publish_ns += Self::PUBLISH_PERIOD_NS;
-        }
-        let message = wire::ride_comfort_message(
-            Time::from_nanos(stamp_ns),
-            &[
-                (wagon_ros::topics::BODY_NAMES[COACH], self.coach.figures()),
-                (wagon_ros::topics::BODY_NAMES[BOGIE], self.bogie.figures()),
-            ],
-        );
+        };
         self.publisher
-            .async_publish(message)
+            .async_publish(wire::ride_comfort_message(
+                Time::from_nanos(stamp_ns),
+                &bodies,
+            ))
             .await
             .map_err(|e| format!("cannot publish {}: {e:?}", topics::RIDE_COMFORT.name))
     }

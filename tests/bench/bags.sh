@@ -1,0 +1,94 @@
+#!/usr/bin/env bash
+# Benchmark of the bags (issue 4), release build:
+#
+# 1. recorder: `wagon_bag record` of small messages (rosgraph_msgs/msg/Clock, 12 bytes) that a
+#    reliable publisher sends at a fixed rate (100 000 /s) and then as fast as it can, inside a
+#    private network namespace; every message must be in the bag, once, in order (checked from the
+#    bag itself), and the recorder's peak resident memory is reported;
+# 2. analyze: `wagon_bag analyze` of a one-hour, 1 kHz bag of the wagon topics (written by
+#    `wagon simulate tests/bench/one_hour.yaml --bag`, zstd chunks; 25.2 million messages):
+#    wall time (median of the runs) and peak resident memory.
+#
+#   bash tests/bench/bags.sh [--quick]    (--quick: 200 000 messages, a one-minute bag, 1 run)
+#
+# Prints `key value` lines (for tests/bench/run.sh) after a human-readable report.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/../.." && pwd)
+cd "$root"
+quick=0
+[ "${1:-}" = "--quick" ] && quick=1
+if [ $quick = 1 ]; then
+    count=200000 unpaced_count=200000 hours_yaml=minute runs=1
+else
+    count=2000000 unpaced_count=1000000 hours_yaml=hour runs=3
+fi
+cargo build --release --locked -q -p wagon_bag -p launch_scripts --bins --examples
+bin=$root/target/release
+py=${WAGON_VENV:-$root/.venv}/bin/python
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+
+# --- 1. recorder ---------------------------------------------------------------------------
+record_once() { # rate count name
+    unshare --map-root-user --net sh -c '
+        ip link set lo up && ip link set lo multicast on || exit 1
+        bin=$1 rate=$2 count=$3 bag=$4 log=$5
+        export ROS_DOMAIN_ID=93 RUST_LOG=warn
+        /usr/bin/time -f "peak_rss_kib %M" -o "$log.rss" "$bin/wagon_bag" record -o "$bag" --topics /bench/flood > "$log" 2>&1 &
+        timer=$!
+        "$bin/examples/flood_publisher" --count "$count" --rate "$rate" > "$log.pub" || exit 1
+        # SIGINT to the recorder (the child of `time`; the PID namespace is the host'"'"'s).
+        pkill -INT -P $timer
+        wait $timer
+    ' sh "$bin" "$1" "$2" "$out/$3" "$out/$3.log"
+    "$py" - "$out/$3" "$2" "$out/$3.log.pub" "$out/$3.log.rss" "$3" <<'EOF'
+import glob, json, struct, sys
+from mcap.reader import make_reader
+bag, count, pub, rss, name = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4], sys.argv[5]
+published = json.load(open(pub))
+stamps = []
+with open(glob.glob(bag + "/*.mcap")[0], "rb") as f:
+    for _, _, m in make_reader(f).iter_messages(log_time_order=False):
+        sec, nsec = struct.unpack_from("<iI", m.data, 4)
+        stamps.append(sec * 1_000_000_000 + nsec)
+in_order = stamps == list(range(count))
+kib = int(open(rss).read().split()[-1])
+print(f"  {name}: published {published['published']} at {published['rate']:.0f} msg/s; "
+      f"recorded {len(stamps)}, {'every one once, in order' if in_order else 'LOST OR REORDERED'}; "
+      f"recorder peak RSS {kib / 1024:.1f} MiB")
+print(f"{name}_rate {published['rate']:.0f}", file=sys.stderr)
+print(f"{name}_recorded {len(stamps)}", file=sys.stderr)
+print(f"{name}_rss_mib {kib / 1024:.1f}", file=sys.stderr)
+sys.exit(0 if in_order else 1)
+EOF
+}
+echo "== recorder: wagon_bag record of rosgraph_msgs/msg/Clock over DDS (reliable, loopback)"
+record_once 100000 "$count" paced 2>> "$out/keys"
+record_once 0 "$unpaced_count" unpaced 2>> "$out/keys"
+
+# --- 2. analyze ----------------------------------------------------------------------------
+scenario=tests/bench/one_hour.yaml
+if [ $quick = 1 ]; then
+    sed 's/^duration: 3600.0/duration: 60.0/' "$scenario" > "$out/one_minute.yaml"
+    scenario=$out/one_minute.yaml
+fi
+"$bin/wagon" simulate "$scenario" --bag "$out/analyze" --bag-compression zstd > /dev/null 2>&1
+bag=$out/analyze/pid/bag
+messages=$("$bin/wagon_bag" info "$bag" | awk '/^Messages:/ {print $2}')
+size=$(du -m "$bag" | cut -f1)
+echo "== analyze: wagon_bag analyze of a one-$hours_yaml, 1 kHz bag ($messages messages, $size MiB zstd)"
+times=()
+for _ in $(seq "$runs"); do
+    /usr/bin/time -f "%e %M" -o "$out/analyze.time" "$bin/wagon_bag" analyze "$bag" > /dev/null
+    times+=("$(cat "$out/analyze.time")")
+done
+printf '%s\n' "${times[@]}" | sort -n | awk -v runs="$runs" '
+    { t[NR] = $1; m[NR] = $2 }
+    END {
+        mid = int((NR + 1) / 2)
+        printf "  wall %.2f s (median of %d), peak RSS %.0f MiB\n", t[mid], runs, m[mid] / 1024
+        printf "analyze_seconds %.2f\nanalyze_rss_mib %.0f\n", t[mid], m[mid] / 1024 > "/dev/stderr"
+    }' 2>> "$out/keys"
+echo "analyze_messages $messages" >> "$out/keys"
+echo
+cat "$out/keys"
