@@ -22,6 +22,13 @@ export WAGON_VENV="$venv"
 echo "== building the workspace"
 cargo build --workspace --all-targets --locked
 
+# The benchmarks in quick mode, so that the script cannot rot (timings are reported, not asserted;
+# it fails if the Rust and Python simulations disagree). In process, no DDS; a release build of the
+# small wagon_bench binary. WAGON_BENCH=0 skips it.
+if [ "${WAGON_BENCH:-1}" != 0 ]; then
+    bash tests/bench/run.sh --quick
+fi
+
 echo "== running every test inside a private network namespace (loopback only)"
 exec unshare --map-root-user --net sh -c '
     ip link set lo up && ip link set lo multicast on || exit 1

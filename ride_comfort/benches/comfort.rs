@@ -26,7 +26,7 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("comfort");
     group.throughput(Throughput::Elements(SAMPLES as u64));
     for weighting in [Weighting::Wk, Weighting::Wb] {
-        group.bench_function(format!("{}_filter_1k_samples", weighting.name()), |b| {
+        group.bench_function(format!("{weighting:?}_filter_1k_samples"), |b| {
             let mut filter = WeightingFilter::new(weighting, FS).unwrap();
             b.iter(|| {
                 let mut sum = 0.0;

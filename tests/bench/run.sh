@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Benchmarks against what users would otherwise use, measured side by side in one run (issue 7):
 #
-#   bash tests/bench/run.sh            full: 20 s closed loops, many repetitions (about 5 minutes)
+#   bash tests/bench/run.sh            full: 20 s closed loops, more repetitions (about 2 minutes)
 #   bash tests/bench/run.sh --quick    quick: 2 s closed loops, few repetitions (what tests/run.sh runs)
 #
 # Builds the small release binary wagon_bench (physics crates only, no ROS), runs the in-process
@@ -24,7 +24,7 @@ esac
 if [ "$quick" = 1 ]; then
     duration=2 rust_reps=5 py_reps=3 py_slow_reps=1 plant_steps=1000000 plant_reps=5 tune_reps=5
 else
-    duration=20 rust_reps=21 py_reps=5 py_slow_reps=3 plant_steps=2000000 plant_reps=21 tune_reps=21
+    duration=20 rust_reps=21 py_reps=5 py_slow_reps=5 plant_steps=2000000 plant_reps=21 tune_reps=21
 fi
 
 # The Python baselines run in the test venv (the one tests/run.sh makes), with its requirements.
