@@ -38,6 +38,7 @@
 
 pub mod clock;
 pub mod context;
+pub mod faults;
 pub mod msg;
 pub mod node;
 pub mod param_server;

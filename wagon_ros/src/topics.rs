@@ -128,6 +128,9 @@ pub const ACTUATOR_FORCE_COMMAND: TopicSpec<WrenchStamped> =
 pub const ACTUATOR_FORCE: TopicSpec<WrenchStamped> = TopicSpec::new("/actuator/force", TOPIC_DEPTH);
 /// `/ride/comfort`: running comfort indices, comfort monitor → any.
 pub const RIDE_COMFORT: TopicSpec<DiagnosticArray> = TopicSpec::new("/ride/comfort", TOPIC_DEPTH);
+/// `/diagnostics`: every node's refused-input counts ([`crate::faults`]), node → any. Not one of
+/// [`ALL_TOPICS`] (not recorded by `wagon run`): it is the standard ROS diagnostics topic.
+pub const DIAGNOSTICS: TopicSpec<DiagnosticArray> = TopicSpec::new("/diagnostics", TOPIC_DEPTH);
 
 /// Every wagon topic.
 pub const ALL_TOPICS: [TopicInfo; 8] = [
