@@ -255,21 +255,29 @@ impl Faults {
         }
     }
 
-    /// Publishes [`Faults::message`] (stamped with the system time) on `publisher` now and then
-    /// once per second; runs until dropped (spawn it on the node's executor).
+    /// Publishes [`Faults::message`], stamped with the system time, once.
+    pub async fn publish(
+        &self,
+        publisher: &ros2_client::Publisher<DiagnosticArray>,
+    ) -> Result<(), String> {
+        publisher
+            .async_publish(self.message(wall_time()))
+            .await
+            .map_err(|e| format!("cannot publish /diagnostics: {e:?}"))
+    }
+
+    /// [`Faults::publish`] now and then once per second of wall time; runs until dropped (spawn
+    /// it on the node's executor).
     pub fn publish_every(
         &self,
-        publisher: ros2_client::Publisher<DiagnosticArray>,
+        publisher: Arc<ros2_client::Publisher<DiagnosticArray>>,
     ) -> impl std::future::Future<Output = ()> + Send + 'static {
         let this = self.clone();
         async move {
             let mut failed = Throttle::default();
             loop {
-                if let Err(e) = publisher.async_publish(this.message(wall_time())).await {
-                    failed.warn(
-                        "publish",
-                        format_args!("cannot publish /diagnostics: {e:?}"),
-                    );
+                if let Err(e) = this.publish(&publisher).await {
+                    failed.warn("publish", e);
                 }
                 smol::Timer::after(Duration::from_secs(1)).await;
             }

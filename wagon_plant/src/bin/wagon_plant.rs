@@ -18,6 +18,7 @@ use wagon_plant::{
     BODY_NAMES, BOGIE, COACH,
 };
 use wagon_ros::msg::{Clock, DiagnosticArray, Imu, JointState, Time, WrenchStamped};
+use wagon_ros::faults::{Faults, Reason, StampGate};
 use wagon_ros::node::{ParamDecl, WagonNode};
 use wagon_ros::params::ParamValue;
 use wagon_ros::ros2_client::Publisher;
@@ -346,25 +347,6 @@ impl RoundTrips {
     }
 }
 
-/// Warnings about refused messages, at most one per second per topic.
-struct Throttle {
-    last: std::collections::HashMap<&'static str, Instant>,
-}
-
-impl Throttle {
-    fn warn(&mut self, topic: &'static str, what: impl std::fmt::Display) {
-        let now = Instant::now();
-        let due = self
-            .last
-            .get(topic)
-            .is_none_or(|t| now.duration_since(*t) >= Duration::from_secs(1));
-        if due {
-            log::warn!("refused a message on {topic}: {what}");
-            self.last.insert(topic, now);
-        }
-    }
-}
-
 fn main() -> ExitCode {
     env_logger::Builder::from_env(
         env_logger::Env::default().default_filter_or("info,rustdds=warn"),
@@ -423,15 +405,20 @@ fn run() -> Result<(), String> {
         .map_err(e)?;
     let serve = node.serve_parameters().map_err(e)?;
     let shutdown = wagon_ros::shutdown::on_signal().map_err(e)?;
+    // Refused input: counted per topic and reason, on /diagnostics once per second and at the end.
+    let faults = Faults::new(node.fully_qualified_name());
+    let diagnostics = std::sync::Arc::new(node.publisher(&topics::DIAGNOSTICS).map_err(e)?);
 
     let executor = smol::Executor::new();
     executor.spawn(serve).detach();
+    executor.spawn(faults.publish_every(diagnostics.clone())).detach();
+    let mut rail_gate = StampGate::new(clock.period_ns());
+    let mut command_gate = StampGate::new(clock.period_ns());
     let state_topic = node.resolve_topic(topics::WAGON_STATE.name);
     smol::block_on(executor.run(async {
         let mut shutdown = Box::pin(shutdown.fuse());
         let mut rails = Box::pin(rails.async_stream());
         let mut commands = Box::pin(commands.async_stream());
-        let mut throttle = Throttle { last: Default::default() };
         let mut version = node.params().version();
         let started = Instant::now();
 
@@ -484,6 +471,10 @@ fn run() -> Result<(), String> {
                 }
             }
             outputs.publish(&plant, stamp).await?;
+            if lockstep {
+                rail_gate.offer(stamp_ns);
+                command_gate.offer(stamp_ns);
+            }
             if let Some(c) = comfort.as_mut() {
                 c.sample(&plant, stamp_ns).await?;
             }
@@ -511,20 +502,26 @@ fn run() -> Result<(), String> {
                         }
                         m = rails.next().fuse() => match m {
                             Some(Ok((msg, _))) => match wire::parse_rail_heights(&msg) {
-                                Ok((s, h)) if s == stamp_ns => got_rails = Some(h),
-                                Ok((s, _)) => log::debug!("rail heights for t = {} s while at step t = {} s", seconds(s), seconds(stamp_ns)),
-                                Err(err) => throttle.warn(topics::TRACK_IRREGULARITY.name, err),
+                                Ok((s, h)) => match rail_gate.check(s, stamp_ns) {
+                                    Ok(()) if s == stamp_ns && got_rails.is_none() => got_rails = Some(h),
+                                    Ok(()) => log::debug!("rail heights for t = {} s again (an answer of a re-published step)", seconds(s)),
+                                    Err((reason, what)) => faults.refuse(topics::TRACK_IRREGULARITY.name, reason, what),
+                                },
+                                Err(err) => faults.wire(topics::TRACK_IRREGULARITY.name, &err),
                             },
-                            Some(Err(err)) => throttle.warn(topics::TRACK_IRREGULARITY.name, format!("{err:?}")),
+                            Some(Err(err)) => faults.refuse(topics::TRACK_IRREGULARITY.name, Reason::ReceiveError, format!("{err:?}")),
                             None => return Err(format!("{} subscription ended", topics::TRACK_IRREGULARITY.name)),
                         },
                         m = commands.next().fuse() => match m {
                             Some(Ok((msg, _))) => match wire::parse_force(topics::ACTUATOR_FORCE_COMMAND.name, &msg) {
-                                Ok((s, f)) if s == stamp_ns => got_command = Some(f),
-                                Ok((s, _)) => log::debug!("force command for t = {} s while at step t = {} s", seconds(s), seconds(stamp_ns)),
-                                Err(err) => throttle.warn(topics::ACTUATOR_FORCE_COMMAND.name, err),
+                                Ok((s, f)) => match command_gate.check(s, stamp_ns) {
+                                    Ok(()) if s == stamp_ns && got_command.is_none() => got_command = Some(f),
+                                    Ok(()) => log::debug!("force command for t = {} s again (an answer of a re-published step)", seconds(s)),
+                                    Err((reason, what)) => faults.refuse(topics::ACTUATOR_FORCE_COMMAND.name, reason, what),
+                                },
+                                Err(err) => faults.wire(topics::ACTUATOR_FORCE_COMMAND.name, &err),
                             },
-                            Some(Err(err)) => throttle.warn(topics::ACTUATOR_FORCE_COMMAND.name, format!("{err:?}")),
+                            Some(Err(err)) => faults.refuse(topics::ACTUATOR_FORCE_COMMAND.name, Reason::ReceiveError, format!("{err:?}")),
                             None => return Err(format!("{} subscription ended", topics::ACTUATOR_FORCE_COMMAND.name)),
                         },
                         _ = FutureExt::fuse(Timer::at(next_resend)) => {
@@ -543,6 +540,8 @@ fn run() -> Result<(), String> {
                                 ));
                             }
                             outputs.publish(&plant, stamp).await?;
+                            rail_gate.offer(stamp_ns);
+                            command_gate.offer(stamp_ns);
                             next_resend = Instant::now() + resend;
                         }
                     }
@@ -565,14 +564,20 @@ fn run() -> Result<(), String> {
                         }
                         m = rails.next().fuse() => if let Some(Ok((msg, _))) = m {
                             match wire::parse_rail_heights(&msg) {
-                                Ok((_, h)) => { latest_rails = h; last_input_at = Instant::now(); }
-                                Err(err) => throttle.warn(topics::TRACK_IRREGULARITY.name, err),
+                                Ok((s, h)) => match rail_gate.check(s, stamp_ns) {
+                                    Ok(()) => { latest_rails = h; last_input_at = Instant::now(); }
+                                    Err((reason, what)) => faults.refuse(topics::TRACK_IRREGULARITY.name, reason, what),
+                                },
+                                Err(err) => faults.wire(topics::TRACK_IRREGULARITY.name, &err),
                             }
                         },
                         m = commands.next().fuse() => if let Some(Ok((msg, _))) = m {
                             match wire::parse_force(topics::ACTUATOR_FORCE_COMMAND.name, &msg) {
-                                Ok((_, f)) => latest_command = f,
-                                Err(err) => throttle.warn(topics::ACTUATOR_FORCE_COMMAND.name, err),
+                                Ok((s, f)) => match command_gate.check(s, stamp_ns) {
+                                    Ok(()) => latest_command = f,
+                                    Err((reason, what)) => faults.refuse(topics::ACTUATOR_FORCE_COMMAND.name, reason, what),
+                                },
+                                Err(err) => faults.wire(topics::ACTUATOR_FORCE_COMMAND.name, &err),
                             }
                         },
                         _ = FutureExt::fuse(Timer::at(due)) => break,
@@ -614,6 +619,13 @@ fn run() -> Result<(), String> {
         }
         if let Some(kib) = wagon_ros::shutdown::peak_rss_kib() {
             log::info!("peak resident memory {:.1} MB", kib as f64 / 1024.0);
+        }
+        if faults.total() > 0 {
+            let counts: Vec<String> = faults.counts().iter().map(|(t, r, n)| format!("{t} {r}: {n}")).collect();
+            log::warn!("refused {} messages: {}", faults.total(), counts.join(", "));
+        }
+        if let Err(err) = faults.publish(&diagnostics).await {
+            log::warn!("{err}");
         }
         // Reliable delivery of the last step to slow subscribers needs the writers alive a little.
         Timer::after(Duration::from_millis(300)).await;
