@@ -16,11 +16,9 @@
 //! the PID settings apply at the next step with the controller's state kept; a change of the
 //! others builds a new controller, whose estimator and PID start again from rest.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::error::Error;
-use std::fmt::Display;
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
 
 use futures::StreamExt;
 use pid_controller::{
@@ -29,6 +27,7 @@ use pid_controller::{
 };
 use smol::future::FutureExt;
 use wagon_plant::{StepClock, WagonParameters};
+use wagon_ros::faults::{Faults, Reason, Throttle};
 use wagon_ros::msg::{Imu, JointState, Time, WrenchStamped};
 use wagon_ros::ros2_client::{Publisher, Subscription};
 use wagon_ros::{
@@ -418,40 +417,6 @@ impl Stepper {
     }
 }
 
-/// A log line at most once per second per reason, with the number left out.
-#[derive(Default)]
-struct Throttle {
-    last: HashMap<String, (Instant, u64)>,
-}
-
-impl Throttle {
-    fn log(&mut self, level: log::Level, reason: &str, message: impl Display) {
-        let now = Instant::now();
-        match self.last.get_mut(reason) {
-            Some((at, left_out)) if now.duration_since(*at) < Duration::from_secs(1) => {
-                *left_out += 1
-            }
-            Some((at, left_out)) => {
-                log::log!(
-                    level,
-                    "{message} (and {left_out} more like it since the last report)"
-                );
-                *at = now;
-                *left_out = 0;
-            }
-            None => {
-                log::log!(level, "{message}");
-                self.last.insert(reason.to_string(), (now, 0));
-            }
-        }
-    }
-}
-
-/// The reason key of a refused message: topic and kind of error.
-fn wire_reason(topic: &str, e: &wire::WireError) -> String {
-    format!("{topic} {:?}", std::mem::discriminant(e))
-}
-
 enum Input {
     Acceleration(Imu),
     State(JointState),
@@ -465,6 +430,7 @@ async fn control(
     command: Publisher<WrenchStamped>,
     params: ParamServer,
     mut stepper: Stepper,
+    faults: Faults,
 ) {
     let mut samples = std::pin::pin!(accelerometer.async_stream());
     let mut states = std::pin::pin!(state.async_stream());
@@ -504,26 +470,47 @@ async fn control(
                         stepper.on_acceleration(stamp, a)
                     }
                     Err(e) => {
-                        let reason = wire_reason(topics::COACH_ACCELEROMETER.name, &e);
-                        throttle.log(log::Level::Warn, &reason, format_args!("ignored: {e}"));
+                        faults.wire(topics::COACH_ACCELEROMETER.name, &e);
                         continue;
                     }
                 }
             }
             Input::State(js) => match wire::parse_wagon_state(&js) {
-                Ok((stamp, x, _v)) => stepper.on_displacement(stamp, x[wagon_plant::COACH]),
+                Ok((stamp, x, _v)) => {
+                    match stepper.on_displacement(stamp, x[wagon_plant::COACH]) {
+                        // The state is only followed with feedback = displacement; otherwise a
+                        // state of an earlier step may come after the next sample, legitimately.
+                        Action::Stale { stamp, last }
+                            if stepper.settings.controller.feedback != Feedback::Displacement =>
+                        {
+                            log::debug!(
+                                "ignored {} of {stamp} ns: older than {last} ns",
+                                topics::WAGON_STATE.name
+                            );
+                            continue;
+                        }
+                        Action::Stale { stamp, last } => {
+                            faults.refuse(
+                                topics::WAGON_STATE.name,
+                                Reason::OutOfOrder,
+                                format_args!(
+                                    "stamp {} s is older than {} s, answered already",
+                                    wagon_plant::seconds(stamp),
+                                    wagon_plant::seconds(last)
+                                ),
+                            );
+                            continue;
+                        }
+                        action => action,
+                    }
+                }
                 Err(e) => {
-                    let reason = wire_reason(topics::WAGON_STATE.name, &e);
-                    throttle.log(log::Level::Warn, &reason, format_args!("ignored: {e}"));
+                    faults.wire(topics::WAGON_STATE.name, &e);
                     continue;
                 }
             },
             Input::ReceiveError(topic, e) => {
-                throttle.log(
-                    log::Level::Warn,
-                    topic,
-                    format_args!("{topic}: receive error {e}"),
-                );
+                faults.refuse(topic, Reason::ReceiveError, e);
                 continue;
             }
         };
@@ -550,24 +537,34 @@ async fn control(
                 }
             }
             Action::Wait => {}
-            Action::MissingState { stamp } => throttle.log(
-                log::Level::Warn,
-                "missing state",
-                format_args!(
-                    "feedback = displacement: the coach accelerometer sample of {} s came \
+            Action::MissingState { stamp } => {
+                throttle.log(
+                    log::Level::Warn,
+                    "missing state",
+                    format_args!(
+                        "feedback = displacement: the coach accelerometer sample of {} s came \
                      again, and still no {} of that stamp",
+                        wagon_plant::seconds(stamp),
+                        topics::WAGON_STATE.name
+                    ),
+                );
+            }
+            Action::Stale { stamp, last } => faults.refuse(
+                topics::COACH_ACCELEROMETER.name,
+                Reason::OutOfOrder,
+                format_args!(
+                    "stamp {} s is older than {} s, answered already",
                     wagon_plant::seconds(stamp),
-                    topics::WAGON_STATE.name
+                    wagon_plant::seconds(last)
                 ),
             ),
-            Action::Stale { stamp, last } => {
-                log::debug!("ignored stamp {stamp} ns: older than the last answered {last} ns")
+            Action::Failed { stamp, reason } => {
+                throttle.log(
+                    log::Level::Error,
+                    "controller",
+                    format_args!("no force command for {stamp} ns: {reason}"),
+                );
             }
-            Action::Failed { stamp, reason } => throttle.log(
-                log::Level::Error,
-                "controller",
-                format_args!("no force command for {stamp} ns: {reason}"),
-            ),
         }
     }
     log::error!("the subscriptions ended");
@@ -585,6 +582,8 @@ fn run() -> Result<(), Box<dyn Error>> {
     let accelerometer = node.subscription(&topics::COACH_ACCELEROMETER)?;
     let state = node.subscription(&topics::WAGON_STATE)?;
     let command = node.publisher(&topics::ACTUATOR_FORCE_COMMAND)?;
+    let faults = Faults::new(node.fully_qualified_name());
+    let diagnostics = std::sync::Arc::new(node.publisher(&topics::DIAGNOSTICS)?);
     log::info!(
         "{}: {:?}, actuator gain {} N per unit; waiting for {}",
         node.fully_qualified_name(),
@@ -595,12 +594,14 @@ fn run() -> Result<(), Box<dyn Error>> {
 
     let executor = smol::Executor::new();
     executor.spawn(node.serve_parameters()?).detach();
+    executor.spawn(faults.publish_every(diagnostics)).detach();
     let controlling = control(
         accelerometer,
         state,
         command,
         node.params().clone(),
         stepper,
+        faults,
     );
     smol::block_on(executor.run(controlling.or(shutdown)));
     log::info!("{}: shutting down", node.fully_qualified_name());

@@ -22,14 +22,13 @@
 
 use std::collections::HashMap;
 use std::error::Error;
-use std::fmt::Display;
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
 
 use futures::StreamExt;
 use serde_yaml::{Mapping, Value};
 use smol::future::FutureExt;
 use track_input::{Track, TrackConfig};
+use wagon_ros::faults::{Faults, Reason, Throttle};
 use wagon_ros::msg::{Clock, Header, JointState, Time};
 use wagon_ros::ros2_client::{Publisher, Subscription};
 use wagon_ros::{
@@ -351,32 +350,6 @@ fn build(config: &TrackConfig) -> Result<Track, String> {
     config.build().map_err(|e| e.to_string())
 }
 
-/// A warning at most once per second per reason, with the number left out.
-#[derive(Default)]
-struct Throttle {
-    last: HashMap<String, (Instant, u64)>,
-}
-
-impl Throttle {
-    fn warn(&mut self, reason: &str, message: impl Display) {
-        let now = Instant::now();
-        match self.last.get_mut(reason) {
-            Some((at, left_out)) if now.duration_since(*at) < Duration::from_secs(1) => {
-                *left_out += 1
-            }
-            Some((at, left_out)) => {
-                log::warn!("{message} (and {left_out} more like it since the last report)");
-                *at = now;
-                *left_out = 0;
-            }
-            None => {
-                log::warn!("{message}");
-                self.last.insert(reason.to_string(), (now, 0));
-            }
-        }
-    }
-}
-
 /// The track in use and the configuration it was built from.
 struct Current {
     config: TrackConfig,
@@ -416,6 +389,7 @@ async fn answer_clock(
     irregularity: Publisher<JointState>,
     params: ParamServer,
     mut current: Current,
+    faults: Faults,
 ) {
     let mut ticks = std::pin::pin!(clock.async_stream());
     let mut throttle = Throttle::default();
@@ -424,14 +398,14 @@ async fn answer_clock(
         let time = match received {
             Ok((c, _info)) => c.clock,
             Err(e) => {
-                throttle.warn("receive", format_args!("/clock: receive error {e:?}"));
+                faults.refuse(topics::CLOCK.name, Reason::ReceiveError, format!("{e:?}"));
                 continue;
             }
         };
         let stamp = match wire::stamp_ns(topics::CLOCK.name, &Header::new(time, "")) {
             Ok(ns) => ns,
             Err(e) => {
-                throttle.warn("stamp", format_args!("ignored: {e}"));
+                faults.wire(topics::CLOCK.name, &e);
                 continue;
             }
         };
@@ -468,6 +442,8 @@ fn run() -> Result<(), Box<dyn Error>> {
     };
     let clock = node.subscription(&topics::CLOCK)?;
     let irregularity = node.publisher(&topics::TRACK_IRREGULARITY)?;
+    let faults = Faults::new(node.fully_qualified_name());
+    let diagnostics = std::sync::Arc::new(node.publisher(&topics::DIAGNOSTICS)?);
     log::info!(
         "{}: {:?}; waiting for /clock",
         node.fully_qualified_name(),
@@ -476,7 +452,8 @@ fn run() -> Result<(), Box<dyn Error>> {
 
     let executor = smol::Executor::new();
     executor.spawn(node.serve_parameters()?).detach();
-    let answering = answer_clock(clock, irregularity, node.params().clone(), current);
+    executor.spawn(faults.publish_every(diagnostics)).detach();
+    let answering = answer_clock(clock, irregularity, node.params().clone(), current, faults);
     smol::block_on(executor.run(answering.or(shutdown)));
     log::info!("{}: shutting down", node.fully_qualified_name());
     if let Some(kib) = wagon_ros::shutdown::peak_rss_kib() {
