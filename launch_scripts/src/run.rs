@@ -606,7 +606,8 @@ fn run_one(
     let controlled = scenario.controller_config(run)?.is_some();
     let dir = out_dir.join(&run.name);
     fs::create_dir_all(&dir).map_err(io(format!("cannot create {}", dir.display())))?;
-    // The plant starts once the monitor (and a controller, which also follows /wagon/state) listen.
+    // The plant starts once the monitor (and a controller, which also follows /wagon/state) listen,
+    // and any other subscriber there already is (below).
     let subscribers = 1 + i64::from(controlled);
     let params = dir.join("params.yaml");
     fs::write(&params, params_file(scenario, run, subscribers)?)
@@ -723,6 +724,17 @@ fn run_one(
         std::thread::sleep(Duration::from_millis(20));
     }
     std::thread::sleep(Duration::from_millis(300));
+    // Subscribers that joined before the run (an rclpy collector, `ros2 bag record`) get every
+    // step too: the plant waits for all the `/wagon/state` readers there are now (the count the
+    // monitor sees includes its own).
+    let present = {
+        let node = monitor.node.lock().unwrap_or_else(|e| e.into_inner());
+        node.node.subscription_count(topics::WAGON_STATE.name) as i64
+    };
+    if present > subscribers {
+        fs::write(&params, params_file(scenario, run, present)?)
+            .map_err(io(format!("cannot write {}", params.display())))?;
+    }
     let mut plant = NodeProcess::start(topics::node_names::WAGON_PLANT, &params, &dir)?;
 
     let steps = clock.steps_for(scenario.duration);

@@ -213,6 +213,9 @@ impl RunningComfort {
     }
 }
 
+/// The comfort figures of each body, by name.
+pub type BodyFigures = Vec<(&'static str, WindowComfort)>;
+
 /// Running comfort of several bodies, reported once per `period_ns` of sim time: what the plant
 /// publishes on `/ride/comfort` and `wagon simulate --bag` writes, from one schedule.
 #[derive(Debug, Clone)]
@@ -259,10 +262,7 @@ impl PeriodicComfort {
         &mut self,
         stamp_ns: u64,
         samples: &[f64],
-    ) -> (
-        Option<Vec<(&'static str, WindowComfort)>>,
-        Vec<(&'static str, ComfortError)>,
-    ) {
+    ) -> (Option<BodyFigures>, Vec<(&'static str, ComfortError)>) {
         let mut refused = Vec::new();
         for ((body, running), &a) in self.bodies.iter_mut().zip(samples) {
             if let Err(e) = running.push(a) {

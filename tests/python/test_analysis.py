@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from wagon_testlib import ROOT, binary, new_domain
+from wagon_testlib import BIN_DIR, ROOT, binary, new_domain
 
 import wagon_analysis
 from wagon_analysis import BagError, bag_info, read_bag
@@ -47,43 +47,18 @@ def use_tests_wagon_bag():
         os.environ["WAGON_BAG"] = old
 
 
-PLANT_SHIM = """#!/bin/sh
-# wagon_plant as `wagon run` starts it, told to wait for one subscriber of /wagon/state more than
-# `wagon run` asks for (its monitor and the controller): the test's Collector.
-for a; do [ "$prev" = --params-file ] && file=$a; prev=$a; done
-n=$(sed -n 's/^ *wait_for_subscribers: *//p' "$file")
-exec {real} "$@" -p wait_for_subscribers:=$((n + 1))
-"""
-
-
-def bin_dir_whose_plant_waits_for_one_more(tmp):
-    """A WAGON_BIN_DIR for `wagon run`: the real track_input and pid_controller, and a wagon_plant
-    that also waits for the Collector's subscription. `wagon run` starts the plant as soon as its
-    own monitor (and the controller) listen; a subscriber from outside is matched some 0.3 s of sim
-    time later and misses those steps (volatile topics), so without this the Collector cannot have
-    step 0. (wagon run has no option for outside subscribers yet.)"""
-    d = tmp / "bin"
-    d.mkdir()
-    for name in ("track_input", "pid_controller"):
-        (d / name).symlink_to(binary(name))
-    shim = d / "wagon_plant"
-    shim.write_text(PLANT_SHIM.format(real=binary("wagon_plant")))
-    shim.chmod(0o755)
-    return d
-
-
 @pytest.fixture(scope="module")
 def paper(tmp_path_factory):
-    """`wagon run paper --out TMP` with a Collector listening from before the start."""
+    """`wagon run paper --out TMP` with a Collector listening from before the start (wagon run
+    starts the plant once every `/wagon/state` subscriber there is listens, this one included)."""
     from wagon_analysis.live import Collector
 
     domain = new_domain()
     tmp = tmp_path_factory.mktemp("analysis")
     out = tmp / "paper"
-    bin_dir = bin_dir_whose_plant_waits_for_one_more(tmp)
     collector = Collector(domain_id=domain).start()
     try:
-        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), RUST_LOG="warn", WAGON_BIN_DIR=str(bin_dir))
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain), RUST_LOG="warn", WAGON_BIN_DIR=str(BIN_DIR))
         proc = subprocess.Popen([binary("wagon"), "run", "paper", "--out", str(out)], env=env,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         # While the run goes on, read the collection as a live plot would (thread safety).

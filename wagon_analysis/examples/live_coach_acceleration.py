@@ -75,7 +75,7 @@ def main():
         print(f"run {i + 1}: {len(a)} samples, t = {a.index[0]:.3f} .. {a.index[-1]:.3f} s, peak |a| {a.abs().max():.4g} m/s²")
         if a.index[0] > 0:
             print(f"  (the first {a.index[0]:.3f} s were published before this subscriber was matched: "
-                  "`wagon run` starts the plant once its own listeners are there)")
+                  "start this script before `wagon run`, which waits for the subscribers it has discovered)")
     if not args.window:
         print(f"figure: {args.out}")
     return 0 if collector.runs() else 1

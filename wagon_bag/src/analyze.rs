@@ -186,6 +186,8 @@ enum Value {
     State([f64; 6], [f64; 6]),
     Scalar(f64),
     Rails([f64; 4]),
+    /// Only the stamp was read (a signal the figures do not use, when no CSV is written).
+    StampOnly,
 }
 
 /// A message of a wagon topic decoded for an [`Assembler`] (on any thread), or why it was refused;
@@ -197,6 +199,42 @@ impl Decoded {
     pub fn new(topic: &str, data: &[u8]) -> Decoded {
         Decoded(Signal::of_topic(topic).map(|signal| (signal, decode(signal, data))))
     }
+
+    /// As [`Decoded::new`], but of a signal the figures do not use only the header's stamp is
+    /// read (its steps are still counted and checked): for an analysis that writes no CSV, where
+    /// decoding the rail heights and forces was a third of the time.
+    pub fn for_figures(topic: &str, data: &[u8]) -> Decoded {
+        Decoded(Signal::of_topic(topic).map(|signal| {
+            let decoded = if signal.needed_for_figures() {
+                decode(signal, data)
+            } else {
+                decode_stamp(signal, data).map(|s| (s, Value::StampOnly))
+            };
+            (signal, decoded)
+        }))
+    }
+}
+
+/// The stamp (ns) of a message whose type starts with a `std_msgs/Header` (all the wagon topics
+/// but `/clock`), from the first 8 bytes of its CDR body, refused as the full parsers refuse it.
+fn decode_stamp(signal: Signal, data: &[u8]) -> std::result::Result<u64, String> {
+    let name = signal.topic().name;
+    let endian = wagon_ros::raw::cdr_endian(data).map_err(|e| format!("{name}: {e}"))?;
+    let body = data
+        .get(4..12)
+        .ok_or_else(|| format!("{name}: CDR: the message ends before its stamp"))?;
+    let (sec, nanosec) = match endian {
+        wagon_ros::raw::CdrEndian::Little => (
+            i32::from_le_bytes(body[..4].try_into().expect("4 bytes")),
+            u32::from_le_bytes(body[4..].try_into().expect("4 bytes")),
+        ),
+        wagon_ros::raw::CdrEndian::Big => (
+            i32::from_be_bytes(body[..4].try_into().expect("4 bytes")),
+            u32::from_be_bytes(body[4..].try_into().expect("4 bytes")),
+        ),
+    };
+    let header = wagon_ros::msg::Header::new(wagon_ros::msg::Time { sec, nanosec }, "");
+    wire::stamp_ns(name, &header).map_err(|e| e.to_string())
 }
 
 /// Decodes a serialized message (CDR with its header) of `signal` into (stamp ns, value), with
@@ -966,6 +1004,7 @@ impl BagRun {
     /// (a file) if given.
     pub fn read(&self, csv: Option<&Path>) -> Result<RunData> {
         let csv = csv.map(|p| TraceCsv::create(p, &BODY_NAMES)).transpose()?;
+        let full = csv.is_some();
         let mut a = Assembler::new(
             self.info.clone(),
             &self.path,
@@ -978,7 +1017,7 @@ impl BagRun {
             .iter()
             .map(|s| s.topic().name.to_owned())
             .collect();
-        // Decoding runs on the reader thread, the rows on this one.
+        // Decoding runs on the reader threads, the rows on this one.
         let bag = &self.bag;
         self.bag
             .messages_with(ReadOptions {
@@ -986,7 +1025,14 @@ impl BagRun {
                 ..ReadOptions::default()
             })
             .for_each_mapped(
-                |topic, data| Decoded::new(&bag.topics()[topic].name, data),
+                |topic, data| {
+                    let name = &bag.topics()[topic].name;
+                    if full {
+                        Decoded::new(name, data)
+                    } else {
+                        Decoded::for_figures(name, data)
+                    }
+                },
                 |_, decoded| a.push_decoded(decoded),
             )?;
         a.finish()

@@ -754,11 +754,28 @@ pub struct Messages<'a> {
     end: u64,
     /// Buffer for a message decompressed on its own (rosbag2's per-message zstd).
     decompressed: Vec<u8>,
-    /// (slot, message index) of the message handed out last, released at the next call (it
-    /// borrows from it).
-    handed_out: Option<(usize, usize)>,
+    /// (slot, message index, topic index) of the message handed out last, released at the next
+    /// call (it borrows from it).
+    handed_out: Option<(usize, usize, usize)>,
     /// Chunks read ahead by [`Messages::for_each`]'s reader thread, in the order `load` asks.
-    prefetched: Option<std::sync::mpsc::Receiver<Prefetched>>,
+    prefetched: Option<Prefetcher>,
+}
+
+/// Threads of [`Messages::for_each_mapped`] that read, decompress and map chunks ahead.
+const READERS: usize = 2;
+
+/// The receiving ends of the reader threads, asked in turn.
+struct Prefetcher {
+    receivers: Vec<std::sync::mpsc::Receiver<Prefetched>>,
+    next: usize,
+}
+
+impl Prefetcher {
+    fn next_chunk(&mut self) -> Option<Prefetched> {
+        let got = self.receivers[self.next % self.receivers.len()].recv().ok();
+        self.next += 1;
+        got
+    }
 }
 
 /// Reads and decompresses block `bi` of file `fi`, opening the file in `files` if needed.
@@ -784,9 +801,9 @@ impl Messages<'_> {
         let bag_file = &self.bag.files[fi];
         let block = &bag_file.scan.blocks[bi];
         let path = &bag_file.scan.path;
-        let (content, mapped) = match &self.prefetched {
-            Some(rx) => match rx.recv() {
-                Ok((f, b, content, mapped)) if (f, b) == (fi, bi) => (content?, mapped),
+        let (content, mapped) = match &mut self.prefetched {
+            Some(p) => match p.next_chunk() {
+                Some((f, b, content, mapped)) if (f, b) == (fi, bi) => (content?, mapped),
                 _ => {
                     return Err(BagError::Usage(format!(
                         "{}: internal: the chunk reader went out of step",
@@ -899,14 +916,14 @@ impl Messages<'_> {
     /// Moves to the next message (decompressing it if the bag compresses messages one by one);
     /// `None` at the end. [`Messages::current`] then borrows it.
     fn advance(&mut self) -> Option<Result<()>> {
-        if let Some((slot, _)) = self.handed_out.take() {
+        if let Some((slot, ..)) = self.handed_out.take() {
             self.release(slot);
         }
         let (slot, i, topic_index) = match self.next_entry()? {
             Ok(e) => e,
             Err(e) => return Some(Err(e)),
         };
-        self.handed_out = Some((slot, i));
+        self.handed_out = Some((slot, i, topic_index));
         if self.bag.message_compression {
             let s = self.slots[slot]
                 .as_ref()
@@ -930,12 +947,11 @@ impl Messages<'_> {
 
     /// The message [`Messages::advance`] moved to.
     fn current(&self) -> MessageRef<'_> {
-        let (slot, i) = self.handed_out.expect("advance() moved to a message");
+        let (slot, i, topic_index) = self.handed_out.expect("advance() moved to a message");
         let s = self.slots[slot]
             .as_ref()
             .expect("a slot with pending messages");
         let m = &s.content.messages[i];
-        let topic_index = self.bag.files[s.file].channel_topic[&m.channel_id];
         MessageRef {
             topic: &self.bag.topic_names[topic_index],
             topic_index,
@@ -952,7 +968,7 @@ impl Messages<'_> {
 
     /// What the reader thread mapped the current message to.
     fn take_mapped<T: 'static>(&mut self) -> Option<T> {
-        let (slot, i) = self.handed_out?;
+        let (slot, i, _) = self.handed_out?;
         let mapped = self.slots[slot].as_mut()?.mapped.as_mut()?;
         mapped.downcast_mut::<Vec<Option<T>>>()?.get_mut(i)?.take()
     }
@@ -971,8 +987,8 @@ impl Messages<'_> {
     }
 
     /// Calls `f` with every message in log-time order, borrowed (no copy of its data): the fast
-    /// way through a large bag. A second thread reads and decompresses the chunks ahead (two
-    /// at most) while `f` runs.
+    /// way through a large bag. Two threads read and decompress the chunks ahead (one each at
+    /// most) while `f` runs.
     pub fn for_each<E: From<BagError>>(
         self,
         mut f: impl FnMut(MessageRef<'_>) -> std::result::Result<(), E>,
@@ -981,8 +997,8 @@ impl Messages<'_> {
     }
 
     /// As [`Messages::for_each`], with `map(topic_index, data)` applied to every message by the
-    /// reader thread, chunk by chunk ahead of `f`, which gets each message with what `map` made
-    /// of it: for decoding on the second core.
+    /// reader threads, chunk by chunk ahead of `f`, which gets each message with what `map` made
+    /// of it: for decoding on the other cores.
     pub fn for_each_mapped<T: Send + 'static, E: From<BagError>>(
         mut self,
         map: impl Fn(usize, &[u8]) -> T + Sync,
@@ -998,41 +1014,50 @@ impl Messages<'_> {
         let filter = self.topic_filter.clone();
         let map = &map;
         std::thread::scope(|scope| {
-            let (tx, rx) = std::sync::mpsc::sync_channel::<Prefetched>(2);
-            scope.spawn(move || {
-                let mut files = (0..bag.files.len()).map(|_| None).collect::<Vec<_>>();
-                for (fi, bi) in ahead {
-                    let content = read_block(bag, &mut files, fi, bi);
-                    let mapped = content.as_ref().ok().map(|c| {
-                        let values: Vec<Option<T>> = c
-                            .messages
-                            .iter()
-                            .map(|m| {
-                                let &topic = bag.files[fi].channel_topic.get(&m.channel_id)?;
-                                let wanted = m.log_time >= start
-                                    && m.log_time < end
-                                    && filter.as_ref().is_none_or(|f| f[topic]);
-                                let raw = &c.buf[m.data.clone()];
-                                match (wanted, bag.message_compression) {
-                                    (false, _) => None,
-                                    (true, false) => Some(map(topic, raw)),
-                                    // Per-message zstd: `next_ref` reports a failure.
-                                    (true, true) => {
-                                        zstd::stream::decode_all(raw).ok().map(|d| map(topic, &d))
+            // Reader k takes every READERS-th chunk (k, k + READERS, …), so `load` receives the
+            // chunks in order by asking the readers in turn.
+            let mut receivers = Vec::with_capacity(READERS);
+            for k in 0..READERS {
+                let (tx, rx) = std::sync::mpsc::sync_channel::<Prefetched>(1);
+                receivers.push(rx);
+                let mine: Vec<(usize, usize)> =
+                    ahead.iter().copied().skip(k).step_by(READERS).collect();
+                let filter = &filter;
+                scope.spawn(move || {
+                    let mut files = (0..bag.files.len()).map(|_| None).collect::<Vec<_>>();
+                    for (fi, bi) in mine {
+                        let content = read_block(bag, &mut files, fi, bi);
+                        let mapped = content.as_ref().ok().map(|c| {
+                            let values: Vec<Option<T>> = c
+                                .messages
+                                .iter()
+                                .map(|m| {
+                                    let &topic = bag.files[fi].channel_topic.get(&m.channel_id)?;
+                                    let wanted = m.log_time >= start
+                                        && m.log_time < end
+                                        && filter.as_ref().is_none_or(|f| f[topic]);
+                                    let raw = &c.buf[m.data.clone()];
+                                    match (wanted, bag.message_compression) {
+                                        (false, _) => None,
+                                        (true, false) => Some(map(topic, raw)),
+                                        // Per-message zstd: `next_ref` reports a failure.
+                                        (true, true) => zstd::stream::decode_all(raw)
+                                            .ok()
+                                            .map(|d| map(topic, &d)),
                                     }
-                                }
-                            })
-                            .collect();
-                        Box::new(values) as Box<dyn Any + Send>
-                    });
-                    let failed = content.is_err();
-                    // The receiver is gone when `f` stopped early: nothing more to read.
-                    if tx.send((fi, bi, content, mapped)).is_err() || failed {
-                        break;
+                                })
+                                .collect();
+                            Box::new(values) as Box<dyn Any + Send>
+                        });
+                        let failed = content.is_err();
+                        // The receiver is gone when `f` stopped early: nothing more to read.
+                        if tx.send((fi, bi, content, mapped)).is_err() || failed {
+                            break;
+                        }
                     }
-                }
-            });
-            self.prefetched = Some(rx);
+                });
+            }
+            self.prefetched = Some(Prefetcher { receivers, next: 0 });
             let mut visit = || loop {
                 match self.advance() {
                     None => return Ok(()),
