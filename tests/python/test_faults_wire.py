@@ -1,0 +1,304 @@
+"""Bad messages on the wire (issue 6, item 3), published from real rclpy during lockstep runs.
+
+Each test checks that the run's result is the clean one (every state equals `wagon simulate`'s, bit
+for bit), that each refusal was warned about in the node's log (once per topic and reason within a
+second: throttled), and that the counts on /diagnostics are exactly the faults injected.
+"""
+
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import WrenchStamped
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState
+
+from wagon_testlib import (
+    NodeProcess,
+    Rclpy,
+    new_domain,
+    node_params,
+    reliable,
+    short_paper_scenario,
+    simulate_trace,
+    stamp_ns,
+)
+
+BODIES = ["coach", "bogie", "wheel_11", "wheel_12", "wheel_21", "wheel_22"]
+WHEELS = ["wheel_11", "wheel_12", "wheel_21", "wheel_22"]
+PERIOD_NS = 1_000_000
+INJECT_AT_NS = 200 * PERIOD_NS
+
+
+def set_stamp(msg, ns):
+    msg.header.stamp.sec = ns // 1_000_000_000
+    msg.header.stamp.nanosec = ns % 1_000_000_000
+    return msg
+
+
+def rails(ns, names=WHEELS, position=None, heights=None):
+    m = JointState()
+    set_stamp(m, ns)
+    m.header.frame_id = "track"
+    m.name = list(names)
+    m.position = list(position if position is not None else heights)
+    return m
+
+
+def command(ns, force, sec=None, nanosec=None):
+    m = WrenchStamped()
+    set_stamp(m, ns)
+    if sec is not None:
+        m.header.stamp.sec = sec
+    if nanosec is not None:
+        m.header.stamp.nanosec = nanosec
+    m.header.frame_id = "coach"
+    m.wrench.force.z = force
+    return m
+
+
+def diagnostics_of(peer, node):
+    """The latest `/diagnostics` status of `node` as {key: value}, kept up to date."""
+    latest = {}
+
+    def on(msg):
+        for s in msg.status:
+            if s.name == f"/{node}: refused input":
+                latest.clear()
+                latest.update({kv.key: kv.value for kv in s.values})
+                latest["__level"] = s.level
+
+    peer.node.create_subscription(DiagnosticArray, "/diagnostics", on, reliable(100))
+    return latest
+
+
+def counts(d):
+    return {k: int(v) for k, v in d.items() if not k.startswith("__")}
+
+
+def clean_states(states):
+    """The plant's own states by stamp (the test's forged /wagon/state messages left out)."""
+    out = {}
+    for m in states:
+        ok = list(m.name) == BODIES and len(m.position) == 6 and len(m.velocity) == 6
+        if ok and all(math.isfinite(v) for v in list(m.position) + list(m.velocity)):
+            out[stamp_ns(m.header)] = m
+    return out
+
+
+def assert_clean_run(states, expected):
+    by_stamp = clean_states(states)
+    assert sorted(by_stamp) == [k * PERIOD_NS for k in range(len(expected))]
+    for k, row in enumerate(expected):
+        m = by_stamp[k * PERIOD_NS]
+        for i, body in enumerate(BODIES):
+            assert m.position[i] == float(row[f"x_{body}"]), (k, body)
+            assert m.velocity[i] == float(row[f"v_{body}"]), (k, body)
+
+
+def warnings(log, topic, reason):
+    return [line for line in log.splitlines() if f"refused a message on {topic} ({reason})" in line]
+
+
+def test_plant_refuses_bad_rails_and_commands(tmp_path):
+    """rclpy is the track (so its bad messages for step k reach the plant, in order, before the good
+    one while the plant waits for step k) and forges force commands next to the Rust controller."""
+    domain = new_domain()
+    peer = Rclpy(domain)
+    scenario = short_paper_scenario(duration=1.0)
+    expected = simulate_trace(scenario, tmp_path)
+    steps, amps = scenario["track"]["step_times"], scenario["track"]["amplitudes"]
+    rails_pub = peer.node.create_publisher(JointState, "/track/irregularity", reliable(100))
+    cmd_pub = peer.node.create_publisher(WrenchStamped, "/actuator/force_command", reliable(100))
+    states = []
+    peer.node.create_subscription(JointState, "/wagon/state", states.append, reliable())
+    diag = diagnostics_of(peer, "wagon_plant")
+    injected = []
+
+    def answer(clock):
+        t = clock.clock.sec * 1_000_000_000 + clock.clock.nanosec
+        good = [a if t / 1e9 >= s else 0.0 for s, a in zip(steps, amps)]
+        if t == INJECT_AT_NS and not injected:
+            injected.append(t)
+            bad = [
+                rails(t, heights=[math.nan] + good[1:]),                   # right stamp, NaN
+                rails(t, heights=good[:3] + [math.inf]),                   # right stamp, infinite
+                rails(t, names=WHEELS[:3], heights=good[:3]),              # a wheel missing
+                rails(t, names=WHEELS + ["wheel_31"], heights=good + [0.0]),  # an extra wheel
+                rails(t, names=WHEELS, heights=good[:3]),                  # 3 heights for 4 names
+                rails(t + PERIOD_NS // 2, heights=good),                   # between two steps
+                rails(t + 100_000 * PERIOD_NS, heights=good),              # a step far ahead
+            ]
+            bad_stamp = rails(t, heights=good)
+            bad_stamp.header.stamp.nanosec = 1_500_000_000                 # not a time
+            for m in bad + [bad_stamp]:
+                rails_pub.publish(m)
+            # Forged commands race with the controller's; each is refused whenever it arrives.
+            for m in [
+                command(t, math.nan),
+                command(t, math.inf),
+                command(t, -math.inf),
+                command(t + PERIOD_NS // 2, 1.0),
+                command(t, 1.0, sec=2**31 - 1),                            # the end of time
+                command(t, 1.0, nanosec=2_000_000_000),
+                command(t - 50 * PERIOD_NS, 1.0),                          # long answered
+            ]:
+                cmd_pub.publish(m)
+        rails_pub.publish(rails(t, heights=good))
+        if t == INJECT_AT_NS and len(injected) == 1:
+            injected.append("after")
+            rails_pub.publish(rails(t, heights=good))                      # a duplicate
+            rails_pub.publish(rails(t - 50 * PERIOD_NS, heights=good))     # out of order
+
+    peer.node.create_subscription(Clock, "/clock", answer, reliable())
+    _, plant, pid = node_params(scenario)
+    controller = NodeProcess("pid_controller", pid, tmp_path, domain)
+    try:
+        assert peer.spin_until(lambda: peer.node.count_publishers("/actuator/force_command") > 1, 30)
+        proc = NodeProcess("wagon_plant", dict(plant, wait_for_subscribers=2), tmp_path, domain)
+        try:
+            assert peer.spin_until(lambda: proc.proc.poll() is not None, 120), proc.output()
+            assert proc.proc.returncode == 0, proc.output()
+            peer.spin_until(lambda: len(clean_states(states)) >= len(expected) and diag.get("total", "0") != "0", 5)
+        finally:
+            proc.terminate()
+        log = proc.output()
+    finally:
+        controller.terminate()
+        peer.close()
+
+    assert injected, "step 200 never came"
+    assert_clean_run(states, expected)
+    want = {
+        "/track/irregularity: not_finite": 2,
+        "/track/irregularity: missing_joint": 1,
+        "/track/irregularity: extra_joint": 1,
+        "/track/irregularity: length_mismatch": 1,
+        "/track/irregularity: off_grid": 1,
+        "/track/irregularity: future": 1,
+        "/track/irregularity: bad_stamp": 1,
+        "/track/irregularity: duplicate": 1,
+        "/track/irregularity: out_of_order": 1,
+        "/actuator/force_command: not_finite": 3,
+        "/actuator/force_command: off_grid": 1,
+        "/actuator/force_command: future": 1,
+        "/actuator/force_command: bad_stamp": 1,
+        "/actuator/force_command: out_of_order": 1,
+    }
+    want["total"] = sum(want.values())
+    assert counts(diag) == want, (diag, log)
+    assert diag["__level"] == DiagnosticStatus.WARN
+    for k in want:
+        if k == "total":
+            continue
+        topic, reason = k.split(": ")
+        lines = warnings(log, topic, reason)
+        # Throttled: one line per topic and reason (the faults came within well under a second).
+        assert len(lines) == 1, (k, lines, log)
+    assert "wheel_31" in log and "wheel_22" in log  # the warnings say what was wrong
+    assert "not reached yet" in log and "between steps" in log
+    assert f"refused {want['total']} messages" in log
+
+
+def test_track_and_controller_refuse_bad_clock_samples_and_states(tmp_path):
+    """All three Rust nodes; rclpy forges /clock for the track, /coach/accelerometer and
+    /wagon/state for the controller. A forged /clock that is a valid time is answered by the
+    (stateless) track, and the plant refuses that answer: off the step grid."""
+    domain = new_domain()
+    peer = Rclpy(domain)
+    scenario = short_paper_scenario(duration=1.0)
+    expected = simulate_trace(scenario, tmp_path)
+    clock_pub = peer.node.create_publisher(Clock, "/clock", reliable(100))
+    imu_pub = peer.node.create_publisher(Imu, "/coach/accelerometer", reliable(100))
+    state_pub = peer.node.create_publisher(JointState, "/wagon/state", reliable(100))
+    states = []
+    peer.node.create_subscription(JointState, "/wagon/state", states.append, reliable())
+    diags = {n: diagnostics_of(peer, n) for n in ["wagon_plant", "track_input", "pid_controller"]}
+    injected = []
+
+    def imu(ns, a, nanosec=None):
+        m = Imu()
+        set_stamp(m, ns)
+        if nanosec is not None:
+            m.header.stamp.nanosec = nanosec
+        m.header.frame_id = "coach"
+        m.orientation_covariance[0] = -1.0
+        m.linear_acceleration.z = a
+        return m
+
+    def state(ns, names=BODIES, position=None, velocity=None):
+        m = JointState()
+        set_stamp(m, ns)
+        m.name = list(names)
+        m.position = position if position is not None else [0.0] * len(names)
+        m.velocity = velocity if velocity is not None else [0.0] * len(names)
+        return m
+
+    def on_clock(clock):
+        t = clock.clock.sec * 1_000_000_000 + clock.clock.nanosec
+        if t < INJECT_AT_NS or injected:
+            return
+        injected.append(t)
+        for sec, nanosec in [(-1, 0), (0, 1_500_000_000)]:
+            c = Clock()
+            c.clock.sec, c.clock.nanosec = sec, nanosec
+            clock_pub.publish(c)
+        off_grid = Clock()
+        off_grid.clock.sec, off_grid.clock.nanosec = 0, t % 1_000_000_000 + PERIOD_NS // 2
+        clock_pub.publish(off_grid)
+        for m in [imu(t, math.nan), imu(t, math.inf), imu(t, 1.0, nanosec=2_000_000_000), imu(PERIOD_NS, 1.0)]:
+            imu_pub.publish(m)
+        for m in [
+            state(t, names=BODIES[:5]),
+            state(t, names=BODIES + ["wheel_31"]),
+            state(t, velocity=[0.0] * 5),
+            state(t, velocity=[0.0, math.nan, 0.0, 0.0, 0.0, 0.0]),
+        ]:
+            state_pub.publish(m)
+
+    peer.node.create_subscription(Clock, "/clock", on_clock, reliable())
+    track, plant, pid = node_params(scenario)
+    others = [NodeProcess("track_input", track, tmp_path, domain), NodeProcess("pid_controller", pid, tmp_path, domain)]
+    want = {
+        "wagon_plant": {"/track/irregularity: off_grid": 1},
+        "track_input": {"/clock: bad_stamp": 2},
+        "pid_controller": {
+            "/coach/accelerometer: not_finite": 1 + 1,
+            "/coach/accelerometer: bad_stamp": 1,
+            "/coach/accelerometer: out_of_order": 1,
+            "/wagon/state: missing_joint": 1,
+            "/wagon/state: extra_joint": 1,
+            "/wagon/state: length_mismatch": 1,
+            "/wagon/state: not_finite": 1,
+        },
+    }
+    for w in want.values():
+        w["total"] = sum(w.values())
+    try:
+        topics = ["/track/irregularity", "/actuator/force_command"]
+        assert peer.spin_until(lambda: all(peer.node.count_publishers(t) > 0 for t in topics), 30)
+        proc = NodeProcess("wagon_plant", dict(plant, wait_for_subscribers=2), tmp_path, domain)
+        try:
+            assert peer.spin_until(lambda: proc.proc.poll() is not None, 120), proc.output()
+            assert proc.proc.returncode == 0, proc.output()
+            # The track and the controller publish their counts once per second.
+            peer.spin_until(lambda: all(counts(diags[n]) == want[n] for n in want), 5)
+        finally:
+            proc.terminate()
+        logs = {"wagon_plant": proc.output()}
+    finally:
+        for n in others:
+            n.terminate()
+            logs[n.name] = n.output()
+        peer.close()
+
+    assert injected
+    assert_clean_run(states, expected)
+    for node, w in want.items():
+        assert counts(diags[node]) == w, (node, diags[node], logs[node])
+        for k in w:
+            if k != "total":
+                topic, reason = k.split(": ")
+                assert len(warnings(logs[node], topic, reason)) == 1, (node, k, logs[node])
+    assert "between steps" in logs["wagon_plant"]
+    assert "wheel_31" in logs["pid_controller"] and "older than" in logs["pid_controller"]
+    assert "not a valid sim time" in logs["track_input"]
