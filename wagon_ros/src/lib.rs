@@ -53,7 +53,7 @@ pub mod wire;
 pub use clock::SimClock;
 pub use context::{context_from_env, ContextError, RosEnv};
 pub use msg::{RosMessage, Time};
-pub use node::{ParamDecl, WagonNode};
+pub use node::{Allowed, ParamDecl, WagonNode};
 pub use param_server::ParamServer;
 pub use params::{ParamValue, ParamsFile};
 /// The ros2-client this crate is built on (DDS backend, `kilted`), for its `Node`,

@@ -20,12 +20,81 @@ use crate::Error;
 /// `ros2 param set`).
 pub type ParamCheck = Arc<dyn Fn(&ParamValue) -> Result<(), String> + Send + Sync>;
 
-/// A declared parameter: name, default (which fixes its type), description, optional check.
+/// The values a parameter allows, checked and shown by `ros2 param describe` (the descriptor's
+/// `floating_point_range`/`integer_range` and, in words, `additional_constraints`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Allowed {
+    /// A double from `min` (excluded if `min_open`) to `max` (included; infinite: no bound).
+    Double { min: f64, min_open: bool, max: f64 },
+    /// An integer in `min..=max`.
+    Integer { min: i64, max: i64 },
+    /// One of these strings.
+    OneOf(Vec<String>),
+}
+
+impl Allowed {
+    /// A double > 0.
+    pub fn positive() -> Allowed {
+        Allowed::Double {
+            min: 0.0,
+            min_open: true,
+            max: f64::INFINITY,
+        }
+    }
+
+    /// A double >= 0.
+    pub fn non_negative() -> Allowed {
+        Allowed::Double {
+            min: 0.0,
+            min_open: false,
+            max: f64::INFINITY,
+        }
+    }
+
+    /// One of `values`.
+    pub fn one_of(values: &[&str]) -> Allowed {
+        Allowed::OneOf(values.iter().map(|v| v.to_string()).collect())
+    }
+
+    /// In words, as in the refusals: `a finite double > 0`, `one of a, b`.
+    pub fn text(&self) -> String {
+        match self {
+            Allowed::Double { min, min_open, max } => {
+                let lo = if *min_open { ">" } else { ">=" };
+                if max.is_finite() {
+                    format!("a finite double {lo} {min} and <= {max}")
+                } else {
+                    format!("a finite double {lo} {min}")
+                }
+            }
+            Allowed::Integer { min, max } if *max == i64::MAX => format!("an integer >= {min}"),
+            Allowed::Integer { min, max } => format!("an integer in {min}..={max}"),
+            Allowed::OneOf(values) => format!("one of {}", values.join(", ")),
+        }
+    }
+
+    fn admits(&self, v: &ParamValue) -> bool {
+        match (self, v) {
+            (Allowed::Double { min, min_open, max }, ParamValue::Double(x)) => {
+                x.is_finite() && (if *min_open { x > min } else { x >= min }) && x <= max
+            }
+            (Allowed::Integer { min, max }, ParamValue::Integer(i)) => (min..=max).contains(&i),
+            (Allowed::OneOf(values), ParamValue::String(s)) => values.contains(s),
+            _ => false,
+        }
+    }
+}
+
+/// A declared parameter: name, default (which fixes its type), description, optional allowed
+/// values and check. Doubles (and double arrays) must be finite, whatever else is declared.
 #[derive(Clone)]
 pub struct ParamDecl {
     pub name: String,
     pub default: ParamValue,
     pub description: String,
+    pub allowed: Option<Allowed>,
+    /// What [`ParamDecl::check`] allows, in words (for `ros2 param describe`).
+    pub constraint: Option<String>,
     pub check: Option<ParamCheck>,
 }
 
@@ -50,6 +119,8 @@ impl ParamDecl {
             name: name.into(),
             default: default.into(),
             description: description.into(),
+            allowed: None,
+            constraint: None,
             check: None,
         }
     }
@@ -61,6 +132,31 @@ impl ParamDecl {
     ) -> ParamDecl {
         self.check = Some(Arc::new(check));
         self
+    }
+
+    /// The values allowed (checked as [`ParamDecl::check`] is, and described).
+    pub fn allow(mut self, allowed: Allowed) -> ParamDecl {
+        self.allowed = Some(allowed);
+        self
+    }
+
+    /// Says in words what the check allows (for `ros2 param describe`).
+    pub fn constraint(mut self, text: impl Into<String>) -> ParamDecl {
+        self.constraint = Some(text.into());
+        self
+    }
+
+    /// What the parameter allows, in words (`additional_constraints` of its descriptor).
+    pub fn constraint_text(&self) -> String {
+        let mut parts: Vec<String> = Vec::new();
+        match (&self.allowed, &self.default) {
+            (Some(a), _) => parts.push(a.text()),
+            (None, ParamValue::Double(_)) => parts.push("a finite double".into()),
+            (None, ParamValue::DoubleArray(_)) => parts.push("finite doubles".into()),
+            _ => {}
+        }
+        parts.extend(self.constraint.clone());
+        parts.join("; ")
     }
 
     /// Type and check of a candidate value.
@@ -77,6 +173,19 @@ impl ParamDecl {
                 self.name,
                 self.default.type_name(),
                 value.type_name()
+            ));
+        }
+        let finite = match value {
+            ParamValue::Double(x) => x.is_finite(),
+            ParamValue::DoubleArray(a) => a.iter().all(|x| x.is_finite()),
+            _ => true,
+        };
+        let admitted = self.allowed.as_ref().is_none_or(|a| a.admits(value));
+        if !finite || !admitted {
+            return Err(format!(
+                "parameter '{}' must be {}, not {value}",
+                self.name,
+                self.constraint_text()
             ));
         }
         match &self.check {
@@ -136,8 +245,17 @@ pub fn resolve_params(
                     .map_err(|e| Error::Param(format!("{}: {e}", o.source)))?;
                 values.insert(o.name, o.value);
             }
+            None if o.exact => {
+                let known: Vec<&str> = decls.iter().map(|d| d.name.as_str()).collect();
+                return Err(Error::Param(format!(
+                    "{}: node {fqn} has no parameter '{}' (its parameters: {}, {USE_SIM_TIME})",
+                    o.source,
+                    o.name,
+                    known.join(", ")
+                )));
+            }
             None => warnings.push(format!(
-                "{}: node {fqn} has no parameter '{}' (ignored)",
+                "{}: node {fqn} has no parameter '{}' (ignored: the section is shared by every node)",
                 o.source, o.name
             )),
         }
@@ -393,15 +511,43 @@ mod tests {
         assert!(w.is_empty());
         let (v, w) = resolve_params(
             &decls(),
-            &args("p --ros-args -p kp:=1.5 -p coupling:=paper -p use_sim_time:=true -p x:=1"),
+            &args("p --ros-args -p kp:=1.5 -p coupling:=paper -p use_sim_time:=true"),
             "/pid_controller",
         )
         .unwrap();
         assert_eq!(v["kp"], ParamValue::Double(1.5));
         assert_eq!(v["coupling"], ParamValue::String("paper".into()));
         assert_eq!(v[USE_SIM_TIME], ParamValue::Bool(true));
-        assert_eq!(w.len(), 1);
-        assert!(w[0].contains("'x'"), "{}", w[0]);
+        assert!(w.is_empty());
+    }
+
+    #[test]
+    fn unknown_names_are_errors_unless_the_section_is_shared() {
+        let e = resolve_params(&decls(), &args("p --ros-args -p x:=1"), "/n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("-p x:=1") && e.contains("'x'") && e.contains("kp"),
+            "{e}"
+        );
+        let dir = std::env::temp_dir().join(format!("wagon_ros_unknown_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("p.yaml");
+        std::fs::write(&file, "/n:\n  ros__parameters:\n    kp: 1.0\n    kq: 2.0\n").unwrap();
+        let cmd = format!("p --ros-args --params-file {}", file.display());
+        let e = resolve_params(&decls(), &args(&cmd), "/n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("p.yaml") && e.contains("'kq'"), "{e}");
+        std::fs::write(
+            &file,
+            "/**:\n  ros__parameters:\n    kp: 1.0\n    kq: 2.0\n",
+        )
+        .unwrap();
+        let (v, w) = resolve_params(&decls(), &args(&cmd), "/n").unwrap();
+        assert_eq!(v["kp"], ParamValue::Double(1.0));
+        assert!(w.len() == 1 && w[0].contains("'kq'"), "{w:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -21,13 +21,19 @@ use ros2_client::{
     ServiceTypeName,
 };
 
-use crate::node::{ParamDecl, USE_SIM_TIME};
+use crate::node::{Allowed, ParamDecl, USE_SIM_TIME};
 use crate::params::ParamValue;
 use crate::Error;
+
+/// A check of a whole candidate parameter set (every value, after a set): `Err(reason)` refuses
+/// the set, and the reason reaches `ros2 param set`. For rules across parameters.
+pub type SetValidator =
+    Arc<dyn Fn(&BTreeMap<String, ParamValue>) -> Result<(), String> + Send + Sync>;
 
 struct Inner {
     fqn: String,
     decls: Vec<ParamDecl>,
+    validator: std::sync::OnceLock<SetValidator>,
     values: Mutex<BTreeMap<String, ParamValue>>,
     version: AtomicU64,
     events: Publisher<raw::ParameterEvent>,
@@ -91,6 +97,7 @@ impl ParamServer {
             inner: Arc::new(Inner {
                 fqn: node.fully_qualified_name(),
                 decls: decls.to_vec(),
+                validator: std::sync::OnceLock::new(),
                 values: Mutex::new(values),
                 version: AtomicU64::new(0),
                 events,
@@ -133,13 +140,33 @@ impl ParamServer {
         }
     }
 
-    /// Sets parameters all or nothing, as a remote set does (and publishes the change).
+    /// Installs the check of whole candidate sets (once per server): every later set is refused
+    /// unless the values it would leave pass it.
+    pub fn set_validator(
+        &self,
+        validator: impl Fn(&BTreeMap<String, ParamValue>) -> Result<(), String> + Send + Sync + 'static,
+    ) -> Result<(), Error> {
+        self.inner
+            .validator
+            .set(Arc::new(validator))
+            .map_err(|_| Error::Param(format!("{}: validator set twice", self.inner.fqn)))
+    }
+
+    /// Sets parameters all or nothing, as a remote set does (and publishes the change). Each
+    /// value must pass its declaration, and the whole set the validator, if there is one.
     pub fn set_all(&self, params: &[(String, ParamValue)]) -> Result<(), String> {
         for (name, value) in params {
             self.validate(name, value)?;
         }
         let changed: Vec<raw::Parameter> = {
             let mut values = self.inner.values.lock().unwrap();
+            if let Some(validator) = self.inner.validator.get() {
+                let mut candidate = values.clone();
+                for (name, value) in params {
+                    candidate.insert(name.clone(), value.clone());
+                }
+                validator(&candidate)?;
+            }
             params
                 .iter()
                 .map(|(name, value)| {
@@ -192,6 +219,24 @@ impl ParamServer {
     }
 
     fn describe(&self, name: &str) -> raw::ParameterDescriptor {
+        let decl = self.inner.decls.iter().find(|d| d.name == name);
+        let (mut floating_point_range, mut integer_range) = (vec![], vec![]);
+        match decl.and_then(|d| d.allowed.as_ref()) {
+            Some(Allowed::Double { min, max, .. }) => {
+                floating_point_range.push(raw::FloatingPointRange {
+                    from_value: *min,
+                    to_value: if max.is_finite() { *max } else { f64::MAX },
+                    step: 0.0,
+                })
+            }
+            Some(Allowed::Integer { min, max }) => integer_range.push(raw::IntegerRange {
+                from_value: *min,
+                to_value: *max,
+                step: 0,
+            }),
+            _ => {}
+        }
+        let additional_constraints = decl.map(|d| d.constraint_text()).unwrap_or_default();
         let (ptype, description) = match self.get(name) {
             Some(v) => {
                 let t = ParameterValue::from(v).to_parameter_type() as u8;
@@ -213,11 +258,11 @@ impl ParamServer {
             name: name.to_string(),
             r#type: ptype,
             description,
-            additional_constraints: String::new(),
+            additional_constraints,
             read_only: false,
             dynamic_typing: false,
-            floating_point_range: vec![],
-            integer_range: vec![],
+            floating_point_range,
+            integer_range,
         }
     }
 

@@ -40,8 +40,11 @@ pub struct Remap {
 pub struct ParamOverride {
     pub name: String,
     pub value: ParamValue,
-    /// `"-p kp:=1.0"` or `"params file /x/p.yaml"`.
+    /// `"-p kp:=1.0"` or `"params file /x/p.yaml, section /wagon_plant"`.
     pub source: String,
+    /// Aimed at this node alone (`-p`, or a section that names it without wildcards): an unknown
+    /// name is then an error; in a wildcard section (`/**`), shared by every node, it is not.
+    pub exact: bool,
 }
 
 /// The parsed command line.
@@ -277,14 +280,25 @@ impl RosArgs {
                     name: name.clone(),
                     value: value.clone(),
                     source: format!("-p {name}:={value}"),
+                    exact: true,
                 }),
                 ParamSource::File(f) => {
-                    for (name, value) in f.params_for(fqn) {
-                        out.push(ParamOverride {
-                            name,
-                            value,
-                            source: format!("params file {}", f.source),
-                        });
+                    let sections = f
+                        .nodes
+                        .iter()
+                        .filter(|n| crate::params::node_pattern_matches(&n.pattern, fqn));
+                    for section in sections {
+                        for (name, value) in &section.params {
+                            out.push(ParamOverride {
+                                name: name.clone(),
+                                value: value.clone(),
+                                source: format!(
+                                    "params file {}, section {}",
+                                    f.source, section.pattern
+                                ),
+                                exact: !section.pattern.contains('*'),
+                            });
+                        }
                     }
                 }
             }

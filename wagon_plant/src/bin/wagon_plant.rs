@@ -17,9 +17,9 @@ use wagon_plant::{
     seconds, Actuator, Coupling, Plant, PlantInputs, StateSpace, StepClock, WagonParameters,
     BODY_NAMES, BOGIE, COACH,
 };
-use wagon_ros::msg::{Clock, DiagnosticArray, Imu, JointState, Time, WrenchStamped};
 use wagon_ros::faults::{Faults, Reason, StampGate};
-use wagon_ros::node::{ParamDecl, WagonNode};
+use wagon_ros::msg::{Clock, DiagnosticArray, Imu, JointState, Time, WrenchStamped};
+use wagon_ros::node::{Allowed, ParamDecl, WagonNode};
 use wagon_ros::params::ParamValue;
 use wagon_ros::ros2_client::Publisher;
 use wagon_ros::{context_from_env, topics, wire, RosArgs};
@@ -32,34 +32,13 @@ const START_ONLY: [&str; 4] = [
     "comfort_window",
 ];
 
-fn positive(v: &ParamValue) -> Result<(), String> {
-    match v.as_f64() {
-        Some(x) if x.is_finite() && x > 0.0 => Ok(()),
-        _ => Err("must be a positive finite number".into()),
-    }
-}
-
-fn non_negative(v: &ParamValue) -> Result<(), String> {
-    match v.as_f64() {
-        Some(x) if x.is_finite() && x >= 0.0 => Ok(()),
-        _ => Err("must be a finite number >= 0 (0 = none)".into()),
-    }
-}
-
-fn one_of(allowed: &'static [&'static str]) -> impl Fn(&ParamValue) -> Result<(), String> {
-    move |v| match v.as_str() {
-        Some(s) if allowed.contains(&s) => Ok(()),
-        _ => Err(format!("must be one of {}", allowed.join(", "))),
-    }
-}
-
 fn declarations() -> Vec<ParamDecl> {
     let mut decls: Vec<ParamDecl> = WagonParameters::default()
         .entries()
         .iter()
         .map(|&(name, unit, value)| {
             ParamDecl::new(name, value, format!("{name}, {unit} (Table 6.1 default)"))
-                .check(positive)
+                .allow(Allowed::positive())
         })
         .collect();
     decls.extend([
@@ -68,69 +47,71 @@ fn declarations() -> Vec<ParamDecl> {
             Coupling::default().name(),
             "how the actuator force acts: passive | physical | paper",
         )
-        .check(one_of(&["passive", "physical", "paper"])),
+        .allow(Allowed::one_of(&["passive", "physical", "paper"])),
         ParamDecl::new(
             "actuator_bandwidth_hz",
             0.0,
             "first-order lag of the actuator, Hz (0 = ideal)",
         )
-        .check(non_negative),
+        .allow(Allowed::non_negative()),
         ParamDecl::new("force_limit", 0.0, "actuator force limit, N (0 = none)")
-            .check(non_negative),
+            .allow(Allowed::non_negative()),
         ParamDecl::new(
             "stroke_limit",
             0.0,
             "actuator stroke limit on |x1 - x2|, m (0 = none)",
         )
-        .check(non_negative),
-        ParamDecl::new("physics_step", 1e-4, "integration step, s (read at start)").check(positive),
+        .allow(Allowed::non_negative()),
+        ParamDecl::new("physics_step", 1e-4, "integration step, s (read at start)")
+            .allow(Allowed::positive()),
         ParamDecl::new(
             "control_period",
             1e-3,
             "control, sampling and publishing period, s (read at start)",
         )
-        .check(positive),
+        .allow(Allowed::positive()),
         ParamDecl::new("duration", 20.0, "sim time to run, s (0 = until stopped)")
-            .check(non_negative),
+            .allow(Allowed::non_negative()),
         ParamDecl::new(
             "stepping",
             "lockstep",
             "lockstep | realtime (read at start)",
         )
-        .check(one_of(&["lockstep", "realtime"])),
-        ParamDecl::new("rate", 1.0, "realtime only: sim seconds per wall second").check(positive),
+        .allow(Allowed::one_of(&["lockstep", "realtime"])),
+        ParamDecl::new("rate", 1.0, "realtime only: sim seconds per wall second")
+            .allow(Allowed::positive()),
         ParamDecl::new(
             "peer_timeout",
             10.0,
             "lockstep: give up on a silent peer after this long, s",
         )
-        .check(positive),
+        .allow(Allowed::positive()),
         ParamDecl::new(
             "startup_timeout",
             60.0,
             "lockstep: wait this long for the peers' first answer, s",
         )
-        .check(positive),
+        .allow(Allowed::positive()),
         ParamDecl::new(
             "resend_interval",
             0.5,
             "lockstep: re-publish an unanswered step after this long, s",
         )
-        .check(positive),
+        .allow(Allowed::positive()),
         ParamDecl::new(
             "comfort_window",
             ride_comfort::DEFAULT_COMFORT_WINDOW_S,
             "/ride/comfort: window of the running comfort figures, s (read at start)",
         )
-        .check(positive),
+        .allow(Allowed::positive()),
         ParamDecl::new(
             "wait_for_subscribers",
             0i64,
             "before step 0, wait until /wagon/state has this many subscribers (e.g. a recorder)",
         )
-        .check(|v| match v.as_i64() {
-            Some(n) if n >= 0 => Ok(()),
-            _ => Err("must be an integer >= 0".into()),
+        .allow(Allowed::Integer {
+            min: 0,
+            max: i64::MAX,
         }),
     ]);
     decls
@@ -142,35 +123,38 @@ struct Settings {
     actuator: Actuator,
 }
 
-fn optional(node: &WagonNode, name: &str) -> Option<f64> {
-    node.param_f64(name).filter(|&v| v > 0.0)
-}
-
-fn settings(node: &WagonNode) -> Result<Settings, String> {
+/// What the parameters (`get` looks them up by name) say, checked together: the model and the
+/// actuator they make, and the step grid. Also the plant's whole-set validator of `ros2 param set`.
+fn settings(get: impl Fn(&str) -> Option<ParamValue>) -> Result<Settings, String> {
+    let f64_of = |name: &str| get(name).and_then(|v| v.as_f64());
+    let optional = |name: &str| f64_of(name).filter(|&v| v > 0.0);
     let mut parameters = WagonParameters::default();
     for (name, _, _) in WagonParameters::default().entries() {
-        let value = node
-            .param_f64(name)
-            .ok_or_else(|| format!("parameter `{name}` is missing"))?;
+        let value = f64_of(name).ok_or_else(|| format!("parameter `{name}` is missing"))?;
         parameters = parameters
             .with(name, value)
             .ok_or_else(|| format!("parameter `{name}` is unknown"))?
             .map_err(|e| e.to_string())?;
     }
-    let coupling_name = node
-        .param("coupling")
-        .and_then(|v| v.as_str().map(str::to_owned));
+    let coupling_name = get("coupling").and_then(|v| v.as_str().map(str::to_owned));
     let coupling = coupling_name
         .as_deref()
         .and_then(Coupling::from_name)
         .ok_or_else(|| format!("parameter `coupling` is {coupling_name:?}"))?;
     let actuator = Actuator {
-        bandwidth_hz: optional(node, "actuator_bandwidth_hz"),
-        force_limit: optional(node, "force_limit"),
-        stroke_limit: optional(node, "stroke_limit"),
+        bandwidth_hz: optional("actuator_bandwidth_hz"),
+        force_limit: optional("force_limit"),
+        stroke_limit: optional("stroke_limit"),
     };
     actuator.validate().map_err(|e| e.to_string())?;
     let model = StateSpace::new(parameters, coupling).map_err(|e| e.to_string())?;
+    let clock = StepClock::new(
+        f64_of("control_period").unwrap_or(1e-3),
+        f64_of("physics_step").unwrap_or(1e-4),
+    )
+    .map_err(|e| e.to_string())?;
+    // What the plant itself refuses (the step with this actuator, ...).
+    Plant::new(model.clone(), actuator, clock.physics_step()).map_err(|e| e.to_string())?;
     Ok(Settings { model, actuator })
 }
 
@@ -372,7 +356,23 @@ fn run() -> Result<(), String> {
         &declarations(),
     )
     .map_err(|e| e.to_string())?;
-    let initial = settings(&node)?;
+    let initial = settings(|n| node.param(n))?;
+    // `ros2 param set` is refused, with the reason, for a set the plant would not rebuild from,
+    // and for a change of what is read at start only.
+    let at_start: Vec<(&str, Option<ParamValue>)> =
+        START_ONLY.iter().map(|&n| (n, node.param(n))).collect();
+    node.params()
+        .set_validator(move |candidate| {
+            for (name, value) in &at_start {
+                if candidate.get(*name) != value.as_ref() {
+                    return Err(format!(
+                        "parameter '{name}' is read at start only: restart the node to change it"
+                    ));
+                }
+            }
+            settings(|n| candidate.get(n).cloned()).map(|_| ())
+        })
+        .map_err(|e| e.to_string())?;
     let clock = StepClock::new(
         node.param_f64("control_period").unwrap_or(1e-3),
         node.param_f64("physics_step").unwrap_or(1e-4),
@@ -411,7 +411,9 @@ fn run() -> Result<(), String> {
 
     let executor = smol::Executor::new();
     executor.spawn(serve).detach();
-    executor.spawn(faults.publish_every(diagnostics.clone())).detach();
+    executor
+        .spawn(faults.publish_every(diagnostics.clone()))
+        .detach();
     let mut rail_gate = StampGate::new(clock.period_ns());
     let mut command_gate = StampGate::new(clock.period_ns());
     let state_topic = node.resolve_topic(topics::WAGON_STATE.name);
@@ -459,7 +461,7 @@ fn run() -> Result<(), String> {
             let stamp = Time::from_nanos(stamp_ns);
             if node.params().version() != version {
                 version = node.params().version();
-                match settings(&node) {
+                match settings(|n| node.params().get(n)) {
                     Ok(s) => match plant.reconfigure(s.model, s.actuator) {
                         Ok(()) => log::info!("parameters changed at t = {} s: plant rebuilt", seconds(stamp_ns)),
                         Err(err) => log::error!("parameters changed but refused: {err}; keeping the previous plant"),
