@@ -426,7 +426,8 @@ fn read_chunk_header(
     };
     let size = le_u64(&c.read_vec(8)?);
     let data_start = body_start + 32 + clen + 8;
-    if data_start + size != body_start + len {
+    // Checked: a damaged size field can be anything (found by tests/fuzz_bag.rs).
+    if data_start.checked_add(size) != Some(body_start + len) {
         return Ok(Err(format!(
             "its data size {size} does not match its record length {len}"
         )));
@@ -523,10 +524,13 @@ fn decode_chunk(
     crc: u32,
 ) -> std::result::Result<ChunkContent, String> {
     let size = uncompressed_size as usize;
+    // The header's size is only believed once the data decompresses to it: reserve at most
+    // 64 MiB up front, so a damaged size field cannot ask for gigabytes.
+    let reserve = size.min(64 << 20);
     let buf = match compression {
         "" => compressed.to_vec(),
         "zstd" => {
-            let mut out = Vec::with_capacity(size);
+            let mut out = Vec::with_capacity(reserve);
             let mut dec =
                 zstd::stream::read::Decoder::new(compressed).map_err(|e| format!("zstd: {e}"))?;
             (&mut dec)
@@ -536,7 +540,7 @@ fn decode_chunk(
             out
         }
         "lz4" => {
-            let mut out = Vec::with_capacity(size);
+            let mut out = Vec::with_capacity(reserve);
             let mut dec = lz4::Decoder::new(compressed).map_err(|e| format!("lz4: {e}"))?;
             (&mut dec)
                 .take(uncompressed_size + 1)
