@@ -582,10 +582,13 @@ pub fn run_scenario(
             dir.display()
         )))?;
     }
+    // Outside subscribers of `/wagon/state` the previous run's monitor saw (a collector that
+    // stays for every run): the next run's monitor gives discovery a moment to find them again.
+    let mut outside = 0;
     scenario
         .runs
         .iter()
-        .map(|run| run_one(scenario, run, out_dir, options, progress))
+        .map(|run| run_one(scenario, run, out_dir, options, progress, &mut outside))
         .collect()
 }
 
@@ -595,6 +598,7 @@ fn run_one(
     out_dir: &Path,
     options: &RunOptions,
     progress: &Progress,
+    outside: &mut i64,
 ) -> Result<RunResult, RunError> {
     let clock = scenario
         .clock()
@@ -727,10 +731,17 @@ fn run_one(
     // Subscribers that joined before the run (an rclpy collector, `ros2 bag record`) get every
     // step too: the plant waits for all the `/wagon/state` readers there are now (the count the
     // monitor sees includes its own).
-    let present = {
+    let count = || {
         let node = monitor.node.lock().unwrap_or_else(|e| e.into_inner());
         node.node.subscription_count(topics::WAGON_STATE.name) as i64
     };
+    let expected = subscribers + *outside;
+    let rediscover = Instant::now() + Duration::from_secs(5);
+    while count() < expected && Instant::now() < rediscover {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let present = count();
+    *outside = (present - subscribers).max(0);
     if present > subscribers {
         fs::write(&params, params_file(scenario, run, present)?)
             .map_err(io(format!("cannot write {}", params.display())))?;

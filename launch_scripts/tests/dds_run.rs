@@ -87,19 +87,18 @@ fn sh(script: &str) {
     assert!(status.success(), "{script}");
 }
 
-#[test]
-fn nodes_on_three_hosts_joined_by_veth_give_the_same_result() {
-    require_netns!();
-    let dir = temp_dir("three_hosts");
-    // A bridge in the test's namespace joins three hosts, each with a veth and an address of its
-    // own on 10.77.0.0/24; DDS discovery multicasts across the bridge only.
-    let hosts: Vec<Host> = (0..3).map(|_| Host::new()).collect();
-    sh("ip link add wagonbr0 type bridge && ip link set wagonbr0 up && ip link set wagonbr0 multicast on");
+/// `n` hosts, each a network namespace with a veth into bridge `bridge` of the test's namespace
+/// and the address 10.77.0.(first + i)/24, multicast routed to the veth.
+fn hosts_on_a_bridge(bridge: &str, prefix: &str, first: usize, n: usize) -> Vec<Host> {
+    let hosts: Vec<Host> = (0..n).map(|_| Host::new()).collect();
+    sh(&format!(
+        "ip link add {bridge} type bridge && ip link set {bridge} up && ip link set {bridge} multicast on"
+    ));
     for (i, h) in hosts.iter().enumerate() {
-        let (outer, inner) = (format!("wgn{i}"), format!("wgn{i}h"));
+        let (outer, inner) = (format!("{prefix}{i}"), format!("{prefix}{i}h"));
         sh(&format!(
             "ip link add {outer} type veth peer name {inner} && ip link set {inner} netns {pid} && \
-             ip link set {outer} master wagonbr0 && ip link set {outer} up",
+             ip link set {outer} master {bridge} && ip link set {outer} up",
             pid = h.pid()
         ));
         let status = h
@@ -109,13 +108,71 @@ fn nodes_on_three_hosts_joined_by_veth_give_the_same_result() {
                 &format!(
                     "ip link set lo up; ip addr add 10.77.0.{a}/24 dev {inner}; ip link set {inner} up; \
                      ip link set {inner} multicast on; ip route add 224.0.0.0/4 dev {inner}",
-                    a = 11 + i
+                    a = first + i
                 ),
             ])
             .status()
             .unwrap();
         assert!(status.success());
     }
+    hosts
+}
+
+/// With `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` nodes on one host are invisible to a recorder
+/// (`wagon_bag record --all`) on another host of the same network and domain; without it the same
+/// recorder records them (so the first half can fail).
+#[test]
+fn localhost_only_nodes_are_invisible_from_another_host() {
+    require_netns!();
+    let dir = temp_dir("localhost_only");
+    let hosts = hosts_on_a_bridge("wagonbr1", "wlo", 31, 2);
+    let plant_params = dir.join("plant.yaml");
+    std::fs::write(
+        &plant_params,
+        "/wagon_plant:\n  ros__parameters:\n    coupling: passive\n    stepping: realtime\n    duration: 0.0\n    peer_timeout: 60.0\n",
+    )
+    .unwrap();
+    for (domain, range, visible) in [("33", "LOCALHOST", false), ("34", "SUBNET", true)] {
+        let mut plant = hosts[0]
+            .command(bin_dir().join("wagon_plant"))
+            .args(["--ros-args", "--params-file"])
+            .arg(&plant_params)
+            .env("ROS_DOMAIN_ID", domain)
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", range)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let bag = dir.join(format!("seen_{range}"));
+        let recorded = hosts[1]
+            .command(bin_dir().join("wagon_bag"))
+            .args(["record", "--all", "--max-duration", "4", "-o"])
+            .arg(&bag)
+            .env("ROS_DOMAIN_ID", domain)
+            .output()
+            .unwrap();
+        let _ = plant.kill();
+        let _ = plant.wait();
+        check(recorded, "wagon_bag record on the other host");
+        let metadata = std::fs::read_to_string(bag.join("metadata.yaml")).unwrap();
+        assert_eq!(
+            metadata.contains("/wagon/state"),
+            visible,
+            "{range}: {metadata}"
+        );
+    }
+    let _ = Command::new("ip")
+        .args(["link", "del", "wagonbr1"])
+        .status();
+}
+
+#[test]
+fn nodes_on_three_hosts_joined_by_veth_give_the_same_result() {
+    require_netns!();
+    let dir = temp_dir("three_hosts");
+    // A bridge in the test's namespace joins three hosts, each with a veth and an address of its
+    // own on 10.77.0.0/24; DDS discovery multicasts across the bridge only.
+    let hosts = hosts_on_a_bridge("wagonbr0", "wgn", 11, 3);
 
     let simulated = dir.join("simulated");
     check(

@@ -4,7 +4,9 @@
 //! accelerometers and `/actuator/force` stamped t_k, then waits for `/track/irregularity` and (unless
 //! the coupling is passive) `/actuator/force_command` stamped t_k, and integrates to t_{k+1}. Until
 //! both answers are in it re-publishes step k every `resend_interval`, so a peer that joined late
-//! still gets it; after `peer_timeout` it stops with an error naming the silent node and topic.
+//! still gets it; after `peer_timeout` it stops with an error naming the silent node and topic, or
+//! with `on_peer_loss = continue` goes on without it (passive, or on a flat track) until it answers
+//! again.
 //! Realtime: the node paces against the wall clock (× `rate`) and uses the latest inputs it has.
 
 use std::process::ExitCode;
@@ -86,6 +88,12 @@ fn declarations() -> Vec<ParamDecl> {
             "lockstep: give up on a silent peer after this long, s",
         )
         .allow(Allowed::positive()),
+        ParamDecl::new(
+            "on_peer_loss",
+            "stop",
+            "a peer silent for peer_timeout: stop (with an error naming it) | continue (passive for a lost controller, flat track for a lost track node, with a warning; a peer that answers again rejoins)",
+        )
+        .allow(Allowed::one_of(&["stop", "continue"])),
         ParamDecl::new(
             "startup_timeout",
             60.0,
@@ -261,6 +269,58 @@ impl ComfortMonitor {
             ))
             .await
             .map_err(|e| format!("cannot publish {}: {e:?}", topics::RIDE_COMFORT.name))
+    }
+}
+
+/// Rail heights while the track node is lost (`on_peer_loss = continue`): a flat track, m.
+const FLAT_TRACK: [f64; 4] = [0.0; 4];
+
+/// Which peers the plant has given up waiting for (`on_peer_loss = continue`).
+#[derive(Default)]
+struct Peers {
+    rails_lost: bool,
+    command_lost: bool,
+}
+
+impl Peers {
+    fn lose_rails(&mut self, k: u64, stamp_ns: u64, silent_s: f64) {
+        self.rails_lost = true;
+        log::warn!(
+            "no {} from /{} for step {k} (t = {} s) after {silent_s:.1} s: continuing on a flat track (on_peer_loss = continue)",
+            topics::TRACK_IRREGULARITY.name,
+            topics::node_names::TRACK_INPUT,
+            seconds(stamp_ns)
+        );
+    }
+
+    fn lose_command(&mut self, k: u64, stamp_ns: u64, silent_s: f64) {
+        self.command_lost = true;
+        log::warn!(
+            "no {} from /{} for step {k} (t = {} s) after {silent_s:.1} s: continuing passive, no actuator force (on_peer_loss = continue)",
+            topics::ACTUATOR_FORCE_COMMAND.name,
+            topics::node_names::PID_CONTROLLER,
+            seconds(stamp_ns)
+        );
+    }
+
+    fn rejoined_rails(&mut self, stamp_ns: u64) {
+        if std::mem::take(&mut self.rails_lost) {
+            log::info!(
+                "/{} answers again at t = {} s: rail heights from it again",
+                topics::node_names::TRACK_INPUT,
+                seconds(stamp_ns)
+            );
+        }
+    }
+
+    fn rejoined_command(&mut self, stamp_ns: u64) {
+        if std::mem::take(&mut self.command_lost) {
+            log::info!(
+                "/{} answers again at t = {} s: actuator force from it again",
+                topics::node_names::PID_CONTROLLER,
+                seconds(stamp_ns)
+            );
+        }
     }
 }
 
@@ -446,6 +506,8 @@ fn run() -> Result<(), String> {
         let mut latest_rails = [0.0; 4];
         let mut latest_command = 0.0;
         let mut last_input_at = Instant::now();
+        let mut last_command_at = Instant::now();
+        let mut peers = Peers::default();
         log::info!(
             "{} stepping, coupling {}, control period {} s, physics step {} s, duration {}",
             if lockstep { "lockstep" } else { "realtime" },
@@ -484,9 +546,11 @@ fn run() -> Result<(), String> {
                 break;
             }
             let needs_command = plant.coupling() != Coupling::Passive;
+            let continue_on_loss = node.param("on_peer_loss").and_then(|v| v.as_str().map(|s| s == "continue")).unwrap_or(false);
             let inputs = if lockstep {
-                let mut got_rails = None;
-                let mut got_command = (!needs_command).then_some(0.0);
+                // A lost peer is not waited for: its fallback stands unless it answers this step.
+                let mut got_rails = peers.rails_lost.then_some(FLAT_TRACK);
+                let mut got_command = (!needs_command || peers.command_lost).then_some(0.0);
                 let timeout_s = if k == 0 {
                     node.param_f64("startup_timeout").unwrap_or(60.0)
                 } else {
@@ -505,7 +569,10 @@ fn run() -> Result<(), String> {
                         m = rails.next().fuse() => match m {
                             Some(Ok((msg, _))) => match wire::parse_rail_heights(&msg) {
                                 Ok((s, h)) => match rail_gate.check(s, stamp_ns) {
-                                    Ok(()) if s == stamp_ns && got_rails.is_none() => got_rails = Some(h),
+                                    Ok(()) if s == stamp_ns && (got_rails.is_none() || peers.rails_lost) => {
+                                        peers.rejoined_rails(stamp_ns);
+                                        got_rails = Some(h);
+                                    }
                                     Ok(()) => log::debug!("rail heights for t = {} s again (an answer of a re-published step)", seconds(s)),
                                     Err((reason, what)) => faults.refuse(topics::TRACK_IRREGULARITY.name, reason, what),
                                 },
@@ -517,7 +584,10 @@ fn run() -> Result<(), String> {
                         m = commands.next().fuse() => match m {
                             Some(Ok((msg, _))) => match wire::parse_force(topics::ACTUATOR_FORCE_COMMAND.name, &msg) {
                                 Ok((s, f)) => match command_gate.check(s, stamp_ns) {
-                                    Ok(()) if s == stamp_ns && got_command.is_none() => got_command = Some(f),
+                                    Ok(()) if s == stamp_ns && needs_command && (got_command.is_none() || peers.command_lost) => {
+                                        peers.rejoined_command(stamp_ns);
+                                        got_command = Some(f);
+                                    }
                                     Ok(()) => log::debug!("force command for t = {} s again (an answer of a re-published step)", seconds(s)),
                                     Err((reason, what)) => faults.refuse(topics::ACTUATOR_FORCE_COMMAND.name, reason, what),
                                 },
@@ -527,6 +597,17 @@ fn run() -> Result<(), String> {
                             None => return Err(format!("{} subscription ended", topics::ACTUATOR_FORCE_COMMAND.name)),
                         },
                         _ = FutureExt::fuse(Timer::at(next_resend)) => {
+                            if Instant::now() >= give_up && continue_on_loss {
+                                if got_rails.is_none() {
+                                    peers.lose_rails(k, stamp_ns, timeout_s);
+                                    got_rails = Some(FLAT_TRACK);
+                                }
+                                if got_command.is_none() {
+                                    peers.lose_command(k, stamp_ns, timeout_s);
+                                    got_command = Some(0.0);
+                                }
+                                continue;
+                            }
                             if Instant::now() >= give_up {
                                 let mut missing = Vec::new();
                                 if got_rails.is_none() {
@@ -567,7 +648,7 @@ fn run() -> Result<(), String> {
                         m = rails.next().fuse() => if let Some(Ok((msg, _))) = m {
                             match wire::parse_rail_heights(&msg) {
                                 Ok((s, h)) => match rail_gate.check(s, stamp_ns) {
-                                    Ok(()) => { latest_rails = h; last_input_at = Instant::now(); }
+                                    Ok(()) => { peers.rejoined_rails(s); latest_rails = h; last_input_at = Instant::now(); }
                                     Err((reason, what)) => faults.refuse(topics::TRACK_IRREGULARITY.name, reason, what),
                                 },
                                 Err(err) => faults.wire(topics::TRACK_IRREGULARITY.name, &err),
@@ -576,7 +657,7 @@ fn run() -> Result<(), String> {
                         m = commands.next().fuse() => if let Some(Ok((msg, _))) = m {
                             match wire::parse_force(topics::ACTUATOR_FORCE_COMMAND.name, &msg) {
                                 Ok((s, f)) => match command_gate.check(s, stamp_ns) {
-                                    Ok(()) => latest_command = f,
+                                    Ok(()) => { peers.rejoined_command(s); latest_command = f; last_command_at = Instant::now(); }
                                     Err((reason, what)) => faults.refuse(topics::ACTUATOR_FORCE_COMMAND.name, reason, what),
                                 },
                                 Err(err) => faults.wire(topics::ACTUATOR_FORCE_COMMAND.name, &err),
@@ -585,13 +666,31 @@ fn run() -> Result<(), String> {
                         _ = FutureExt::fuse(Timer::at(due)) => break,
                     }
                 }
+                let peer_timeout = node.param_f64("peer_timeout").unwrap_or(10.0);
                 let silent = last_input_at.elapsed().as_secs_f64();
-                if silent > node.param_f64("peer_timeout").unwrap_or(10.0) {
-                    return Err(format!(
-                        "realtime: no {} from /{} for {silent:.1} s",
-                        topics::TRACK_IRREGULARITY.name,
-                        topics::node_names::TRACK_INPUT
-                    ));
+                if silent > peer_timeout && !peers.rails_lost {
+                    if !continue_on_loss {
+                        return Err(format!(
+                            "realtime: no {} from /{} for {silent:.1} s",
+                            topics::TRACK_IRREGULARITY.name,
+                            topics::node_names::TRACK_INPUT
+                        ));
+                    }
+                    peers.lose_rails(k, stamp_ns, silent);
+                    latest_rails = FLAT_TRACK;
+                }
+                // A dead controller must not leave its last force applied.
+                let silent = last_command_at.elapsed().as_secs_f64();
+                if needs_command && silent > peer_timeout && !peers.command_lost {
+                    if !continue_on_loss {
+                        return Err(format!(
+                            "realtime: no {} from /{} for {silent:.1} s",
+                            topics::ACTUATOR_FORCE_COMMAND.name,
+                            topics::node_names::PID_CONTROLLER
+                        ));
+                    }
+                    peers.lose_command(k, stamp_ns, silent);
+                    latest_command = 0.0;
                 }
                 PlantInputs {
                     rail_heights: latest_rails,

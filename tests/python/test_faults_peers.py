@@ -1,0 +1,166 @@
+"""Peers that die, stall, restart, start late or in any order (issue 6, items 1 and 2), with real
+node processes and a real rclpy observer. Nothing may hang past the timeout."""
+
+import itertools
+import signal
+import time
+
+import pytest
+from geometry_msgs.msg import WrenchStamped
+from sensor_msgs.msg import JointState
+
+from test_nodes import collect, peer, start_all, stop  # noqa: F401  (peer is a fixture)
+from wagon_testlib import NodeProcess, node_params, short_paper_scenario, simulate_trace, stamp_ns
+
+PEER_TIMEOUT = 1.5
+
+
+def wait_for(peer, done, timeout, what, *procs):
+    assert peer.spin_until(done, timeout), f"{what}\n" + "\n".join(p.output()[-2000:] for p in procs)
+
+
+def test_lockstep_continues_passive_when_the_controller_dies(peer, tmp_path):
+    """on_peer_loss = continue: the plant warns, naming the controller, and finishes the run with no
+    actuator force; it waits peer_timeout once, not per step."""
+    scenario = short_paper_scenario(duration=6.0)
+    plant, others = start_all(tmp_path, peer, scenario,
+                              {"peer_timeout": PEER_TIMEOUT, "on_peer_loss": "continue"})
+    forces = []
+    collect(peer, "/actuator/force", WrenchStamped, forces)
+    try:
+        wait_for(peer, lambda: len(forces) > 200, 60, "no forces", plant)
+        pid = next(n for n in others if n.name == "pid_controller")
+        pid.proc.kill()
+        killed = time.monotonic()
+        code = None
+        while code is None and time.monotonic() - killed < 120:
+            peer.spin_until(lambda: False, 0.2)
+            code = plant.proc.poll()
+    finally:
+        stop(others + [plant])
+    assert code == 0, plant.output()
+    log = plant.output()
+    assert "/pid_controller" in log and "continuing passive" in log, log
+    # Every step published, the last ones with no force.
+    peer.spin_until(lambda: False, 0.5)
+    stamps = sorted({stamp_ns(f.header) for f in forces})
+    assert stamps[-1] == 6_000_000_000
+    assert all(f.wrench.force.z == 0.0 for f in forces if stamp_ns(f.header) > stamps[-1] - 1_000_000_000)
+    assert any(f.wrench.force.z != 0.0 for f in forces)
+    # The controller is given up once, not waited for at every step.
+    assert log.count("continuing passive") == 1, log
+
+
+def test_lockstep_stops_naming_the_track_node_when_it_is_stopped(peer, tmp_path):
+    """SIGSTOP of the track node (default on_peer_loss = stop): a clear error within the timeout."""
+    scenario = short_paper_scenario(duration=20.0, coupling="passive")
+    plant, others = start_all(tmp_path, peer, scenario, {"peer_timeout": PEER_TIMEOUT})
+    states = []
+    collect(peer, "/wagon/state", JointState, states)
+    track = others[0]
+    try:
+        wait_for(peer, lambda: len(states) > 100, 60, "no states", plant)
+        track.proc.send_signal(signal.SIGSTOP)
+        stopped = time.monotonic()
+        code = plant.wait(PEER_TIMEOUT + 10)
+        took = time.monotonic() - stopped
+    finally:
+        track.proc.send_signal(signal.SIGCONT)
+        stop(others + [plant])
+    assert code != 0
+    log = plant.output()
+    assert "/track/irregularity" in log and "/track_input" in log, log
+    assert took < PEER_TIMEOUT + 5, took
+
+
+@pytest.mark.parametrize("policy", ["stop", "continue"])
+def test_realtime_controller_loss(peer, tmp_path, policy):
+    """Realtime: a stalled (SIGSTOP) controller stops the plant with an error naming it; with
+    `continue` the plant goes passive, and a restarted controller rejoins the run."""
+    scenario = short_paper_scenario(duration=30.0)
+    plant, others = start_all(tmp_path, peer, scenario, {
+        "peer_timeout": PEER_TIMEOUT, "on_peer_loss": policy, "stepping": "realtime", "rate": 1.0})
+    forces = []
+    collect(peer, "/actuator/force", WrenchStamped, forces)
+    pid = next(n for n in others if n.name == "pid_controller")
+    try:
+        wait_for(peer, lambda: any(f.wrench.force.z != 0.0 for f in forces), 60, "no force", plant)
+        if policy == "stop":
+            pid.proc.send_signal(signal.SIGSTOP)
+            stopped = time.monotonic()
+            code = plant.wait(PEER_TIMEOUT + 10)
+            took = time.monotonic() - stopped
+            pid.proc.send_signal(signal.SIGCONT)
+            assert code != 0
+            log = plant.output()
+            assert "/actuator/force_command" in log and "/pid_controller" in log, log
+            assert took < PEER_TIMEOUT + 5, took
+            return
+        pid.proc.kill()
+        pid.wait(5)
+        wait_for(peer, lambda: "continuing passive" in plant.output(), PEER_TIMEOUT + 10, "no warning", plant)
+        forces.clear()
+        wait_for(peer, lambda: len(forces) > 50, 10, "no forces while passive", plant)
+        assert all(f.wrench.force.z == 0.0 for f in forces[-20:])
+        _, _, gains = node_params(scenario)
+        (tmp_path / "restarted").mkdir()
+        again = NodeProcess("pid_controller", gains, tmp_path / "restarted", peer.domain)
+        others.append(again)
+        wait_for(peer, lambda: "answers again" in plant.output(), 30, "no rejoin", plant, again)
+        forces.clear()
+        wait_for(peer, lambda: any(f.wrench.force.z != 0.0 for f in forces), 10, "no force after rejoin", plant)
+        assert plant.proc.poll() is None, plant.output()
+    finally:
+        stop(others + [plant])
+
+
+def final_state(states):
+    last = max(states, key=lambda m: stamp_ns(m.header))
+    return stamp_ns(last.header), list(last.position), list(last.velocity)
+
+
+@pytest.mark.parametrize("order", list(itertools.permutations(["track_input", "pid_controller", "wagon_plant"])))
+def test_any_start_order_seconds_apart_gives_the_same_result(peer, tmp_path, order):
+    """Lockstep: the nodes started in every order, 1 s apart, finish the run with the result of
+    `wagon simulate` (the plant re-publishes an unanswered step; the others wait for it)."""
+    scenario = short_paper_scenario(duration=1.0)
+    reference = simulate_trace(scenario, tmp_path / "reference")[-1]
+    track, plant, pid = node_params(scenario)
+    params = {"track_input": track, "wagon_plant": plant, "pid_controller": pid}
+    states = []
+    collect(peer, "/wagon/state", JointState, states)
+    nodes = []
+    try:
+        for name in order:
+            nodes.append(NodeProcess(name, params[name], tmp_path, peer.domain))
+            peer.spin_until(lambda: False, 1.0)
+        plant_node = next(n for n in nodes if n.name == "wagon_plant")
+        deadline = time.monotonic() + 60
+        while plant_node.proc.poll() is None and time.monotonic() < deadline:
+            peer.spin_until(lambda: False, 0.2)
+        assert plant_node.proc.poll() == 0, plant_node.output()
+        peer.spin_until(lambda: any(stamp_ns(m.header) == 1_000_000_000 for m in states), 5)
+    finally:
+        stop(nodes)
+    stamp, x, v = final_state(states)
+    assert stamp == 1_000_000_000
+    assert x[0] == float(reference["x_coach"]) and v[0] == float(reference["v_coach"]), (x, reference)
+    assert x[1] == float(reference["x_bogie"]), (x, reference)
+
+
+def test_a_subscriber_joining_mid_run_gets_every_step_from_then_on(peer, tmp_path):
+    scenario = short_paper_scenario(duration=5.0)
+    plant, others = start_all(tmp_path, peer, scenario)
+    early = []
+    collect(peer, "/wagon/state", JointState, early)
+    late = []
+    try:
+        wait_for(peer, lambda: len(early) > 1000, 60, "no states", plant)
+        collect(peer, "/wagon/state", JointState, late)
+        assert plant.wait(60) == 0, plant.output()
+        peer.spin_until(lambda: any(stamp_ns(m.header) == 5_000_000_000 for m in late), 10)
+    finally:
+        stop(others + [plant])
+    stamps = sorted({stamp_ns(m.header) // 1_000_000 for m in late})
+    assert stamps and stamps[0] > 0 and stamps[-1] == 5000, stamps[:3]
+    assert stamps == list(range(stamps[0], 5001)), "gaps after joining"
