@@ -31,7 +31,7 @@ use wagon_ros::faults::{Faults, Reason, Throttle};
 use wagon_ros::msg::{Imu, JointState, Time, WrenchStamped};
 use wagon_ros::ros2_client::{Publisher, Subscription};
 use wagon_ros::{
-    context_from_env, topics, wire, ParamDecl, ParamServer, ParamValue, RosArgs, WagonNode,
+    context_from_env, topics, wire, Allowed, ParamDecl, ParamServer, ParamValue, RosArgs, WagonNode,
 };
 
 /// Kp, Ki, Kd of the paper (Ziegler–Nichols on its equations).
@@ -41,34 +41,6 @@ const DERIVATIVE_ON: [&str; 2] = ["error", "measurement"];
 const FEEDBACK: [&str; 2] = ["accelerometer", "displacement"];
 /// Samples waiting for their other half (feedback = displacement) at most.
 const MAX_PENDING: usize = 256;
-
-fn finite(v: &ParamValue) -> Result<(), String> {
-    match v.as_f64() {
-        Some(x) if x.is_finite() => Ok(()),
-        _ => Err(format!("must be a finite number, not {v}")),
-    }
-}
-
-fn non_negative(v: &ParamValue) -> Result<(), String> {
-    match v.as_f64() {
-        Some(x) if x.is_finite() && x >= 0.0 => Ok(()),
-        _ => Err(format!("must be a finite number >= 0, not {v}")),
-    }
-}
-
-fn positive(v: &ParamValue) -> Result<(), String> {
-    match v.as_f64() {
-        Some(x) if x.is_finite() && x > 0.0 => Ok(()),
-        _ => Err(format!("must be a finite number > 0, not {v}")),
-    }
-}
-
-fn one_of(allowed: &'static [&'static str]) -> impl Fn(&ParamValue) -> Result<(), String> {
-    move |v| match v.as_str() {
-        Some(s) if allowed.contains(&s) => Ok(()),
-        _ => Err(format!("must be one of {}, not {v}", allowed.join(", "))),
-    }
-}
 
 fn period(v: &ParamValue) -> Result<(), String> {
     let x = v.as_f64().unwrap_or(f64::NAN);
@@ -86,71 +58,71 @@ fn declarations() -> Vec<ParamDecl> {
             "kp",
             kp,
             "proportional gain (per m of coach displacement error)",
-        )
-        .check(finite),
-        ParamDecl::new("ki", ki, "integral gain (per m·s)").check(finite),
-        ParamDecl::new("kd", kd, "derivative gain (per m/s)").check(finite),
+        ),
+        ParamDecl::new("ki", ki, "integral gain (per m·s)"),
+        ParamDecl::new("kd", kd, "derivative gain (per m/s)"),
         ParamDecl::new(
             "output_limit",
             0.0,
             "PID output limited to ±output_limit (0: no limit)",
         )
-        .check(non_negative),
+        .allow(Allowed::non_negative()),
         ParamDecl::new(
             "anti_windup",
             "clamping",
             "while saturated: none | clamping | back_calculation",
         )
-        .check(one_of(&ANTI_WINDUP)),
+        .allow(Allowed::one_of(&ANTI_WINDUP)),
         ParamDecl::new(
             "tracking_time",
             0.01,
             "back_calculation: time constant of the integral tracking the limit (s, > 0)",
         )
-        .check(positive),
+        .allow(Allowed::positive()),
         ParamDecl::new(
             "derivative_filter_time",
             0.0,
             "time constant of the low-pass on the derivative (s, 0: none)",
         )
-        .check(non_negative),
+        .allow(Allowed::non_negative()),
         ParamDecl::new(
             "derivative_on",
             "error",
             "what the derivative differentiates: error | measurement",
         )
-        .check(one_of(&DERIVATIVE_ON)),
-        ParamDecl::new("setpoint", 0.0, "coach displacement held (m)").check(finite),
+        .allow(Allowed::one_of(&DERIVATIVE_ON)),
+        ParamDecl::new("setpoint", 0.0, "coach displacement held (m)"),
         ParamDecl::new(
             "actuator_gain",
             0.0,
             "force per unit of PID output (N; 0: 2·secondary_damping, the paper's actuator)",
         )
-        .check(non_negative),
+        .allow(Allowed::non_negative()),
         ParamDecl::new(
             "secondary_damping",
             c1,
             "secondary damping c1 of the wagon (N·s/m), for the default actuator gain",
         )
-        .check(positive),
+        .allow(Allowed::positive()),
         ParamDecl::new(
             "feedback",
             "accelerometer",
             "coach displacement from: accelerometer (integrated) | displacement (/wagon/state)",
         )
-        .check(one_of(&FEEDBACK)),
+        .allow(Allowed::one_of(&FEEDBACK)),
         ParamDecl::new(
             "leak_cutoff_hz",
             0.0,
             "high-pass leak of the accelerometer integration (Hz, 0: none)",
         )
-        .check(non_negative),
+        .allow(Allowed::non_negative()),
         ParamDecl::new(
             "control_period",
             0.001,
             "time step of the first sample (s); later ones use the stamps",
         )
-        .check(period),
+        .check(period)
+        .constraint("a positive whole number of nanoseconds"),
     ]
 }
 
@@ -577,6 +549,12 @@ fn run() -> Result<(), Box<dyn Error>> {
     let context = context_from_env()?;
     let mut node = WagonNode::new(&context, &args, topics::node_names::PID_CONTROLLER, &decls)?;
     let settings = Settings::from_params(|name| node.param(name))?;
+    // `ros2 param set` is refused, with the reason, for a set that makes no controller.
+    node.params().set_validator(|candidate| {
+        Settings::from_params(|name| candidate.get(name).cloned())?
+            .controller()
+            .map(|_| ())
+    })?;
     let stepper =
         Stepper::new(settings).map_err(|e| format!("cannot build the controller: {e}"))?;
     let accelerometer = node.subscription(&topics::COACH_ACCELEROMETER)?;

@@ -32,7 +32,7 @@ use wagon_ros::faults::{Faults, Reason, Throttle};
 use wagon_ros::msg::{Clock, Header, JointState, Time};
 use wagon_ros::ros2_client::{Publisher, Subscription};
 use wagon_ros::{
-    context_from_env, topics, wire, ParamDecl, ParamServer, ParamValue, RosArgs, WagonNode,
+    context_from_env, topics, wire, Allowed, ParamDecl, ParamServer, ParamValue, RosArgs, WagonNode,
 };
 
 /// The values of `kind`.
@@ -157,13 +157,6 @@ const TRACK_KEYS: [TrackKey; 19] = [
     },
 ];
 
-fn one_of(allowed: &'static [&'static str]) -> impl Fn(&ParamValue) -> Result<(), String> {
-    move |v| match v.as_str() {
-        Some(s) if allowed.contains(&s) => Ok(()),
-        _ => Err(format!("must be one of {}, not {v}", allowed.join(", "))),
-    }
-}
-
 fn four_per_wheel(v: &ParamValue) -> Result<(), String> {
     match v.as_f64_array() {
         Some(a) if a.len() == 4 => Ok(()),
@@ -172,14 +165,6 @@ fn four_per_wheel(v: &ParamValue) -> Result<(), String> {
             a.len()
         )),
         None => Err("must be an array of 4 doubles".into()),
-    }
-}
-
-fn in_range(lo: i64, hi: i64) -> impl Fn(&ParamValue) -> Result<(), String> {
-    move |v| match v.as_i64() {
-        Some(i) if (lo..=hi).contains(&i) => Ok(()),
-        _ if hi == i64::MAX => Err(format!("must be an integer >= {lo}, not {v}")),
-        _ => Err(format!("must be an integer in {lo}..{hi}, not {v}")),
     }
 }
 
@@ -263,7 +248,7 @@ fn declarations() -> Result<Vec<ParamDecl>, String> {
         "steps",
         format!("track input: {}", KINDS.join(" | ")),
     )
-    .check(one_of(&KINDS))];
+    .allow(Allowed::one_of(&KINDS))];
     for key in &TRACK_KEYS {
         let kind = key.kinds[0];
         let value = defaults[kind]
@@ -271,8 +256,13 @@ fn declarations() -> Result<Vec<ParamDecl>, String> {
             .ok_or_else(|| format!("the crate's {kind} track has no key `{}`", key.name))?;
         let decl = ParamDecl::new(key.name, param_value(key.name, value)?, key.description);
         decls.push(match key.name {
-            "step_times" | "amplitudes" | "wheel_positions" => decl.check(four_per_wheel),
-            "seed" => decl.check(in_range(0, i64::MAX)),
+            "step_times" | "amplitudes" | "wheel_positions" => decl
+                .check(four_per_wheel)
+                .constraint("4 values, for wheel_11, wheel_12, wheel_21, wheel_22"),
+            "seed" => decl.allow(Allowed::Integer {
+                min: 0,
+                max: i64::MAX,
+            }),
             _ => decl,
         });
     }
@@ -282,7 +272,7 @@ fn declarations() -> Result<Vec<ParamDecl>, String> {
             "fra",
             "random: PSD of the irregularity, fra (FRA classes) | ore_b176 (ORE B176)",
         )
-        .check(one_of(&PSD_STANDARDS)),
+        .allow(Allowed::one_of(&PSD_STANDARDS)),
     );
     decls.push(
         ParamDecl::new(
@@ -290,7 +280,7 @@ fn declarations() -> Result<Vec<ParamDecl>, String> {
             DEFAULT_FRA_CLASS,
             "random, psd_standard fra: FRA track class 1 (worst) .. 6 (best)",
         )
-        .check(in_range(1, 6)),
+        .allow(Allowed::Integer { min: 1, max: 6 }),
     );
     decls.push(
         ParamDecl::new(
@@ -298,7 +288,7 @@ fn declarations() -> Result<Vec<ParamDecl>, String> {
             "low",
             "random, psd_standard ore_b176: interference level, low | high",
         )
-        .check(one_of(&ORE_INTERFERENCES)),
+        .allow(Allowed::one_of(&ORE_INTERFERENCES)),
     );
     Ok(decls)
 }
@@ -433,6 +423,10 @@ fn run() -> Result<(), Box<dyn Error>> {
     let decls = declarations()?;
     let context = context_from_env()?;
     let mut node = WagonNode::new(&context, &args, topics::node_names::TRACK_INPUT, &decls)?;
+    // `ros2 param set` is refused, with the reason, for a set that makes no track.
+    node.params().set_validator(|candidate| {
+        build(&track_config(|name| candidate.get(name).cloned())?).map(|_| ())
+    })?;
     let config = node_track_config(node.params())?;
     let track = build(&config).map_err(|e| format!("cannot build the track: {e}"))?;
     let current = Current {
@@ -569,7 +563,7 @@ mod tests {
         let e = values("t --ros-args -p kind:=wobbly").unwrap_err();
         assert!(e.contains("'kind'") && e.contains("steps, bump"), "{e}");
         let e = values("t --ros-args -p fra_class:=7").unwrap_err();
-        assert!(e.contains("'fra_class'") && e.contains("1..6"), "{e}");
+        assert!(e.contains("'fra_class'") && e.contains("1..=6"), "{e}");
         let e = values("t --ros-args -p seed:=-1").unwrap_err();
         assert!(e.contains("'seed'") && e.contains(">= 0"), "{e}");
         let e = values("t --ros-args -p step_times:=[0.0,1.0]").unwrap_err();
