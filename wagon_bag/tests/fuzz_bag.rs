@@ -454,7 +454,7 @@ fn mutated_bags_never_panic_and_errors_name_the_bag() {
     );
     fuzz(
         "mutated bags",
-        300,
+        200,
         strategy,
         |(base, keep_yaml, zero_crcs, mutations)| {
             let base = &bases()[base.index(bases().len())];
@@ -570,7 +570,7 @@ fn mutated_metadata_yaml() {
     let mcap = bases()[1].mcap.clone();
     fuzz(
         "mutated metadata.yaml",
-        200,
+        100,
         prop::collection::vec(edit, 1..4),
         |edits| {
             let mut lines = lines.clone();

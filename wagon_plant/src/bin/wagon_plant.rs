@@ -408,6 +408,11 @@ fn main() -> ExitCode {
 
 fn run() -> Result<(), String> {
     let args = RosArgs::from_env().map_err(|e| e.to_string())?;
+    // Bad parameters stop the node before it opens DDS.
+    let start =
+        wagon_ros::node::check_start(&args, topics::node_names::WAGON_PLANT, &declarations())
+            .map_err(|e| e.to_string())?;
+    settings(|n| start.get(n).cloned())?;
     let context = context_from_env().map_err(|e| e.to_string())?;
     let mut node = WagonNode::new(
         &context,
