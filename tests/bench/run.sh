@@ -1,13 +1,19 @@
 #!/usr/bin/env bash
 # Benchmarks against what users would otherwise use, measured side by side in one run (issue 7):
 #
-#   bash tests/bench/run.sh            full: 20 s closed loops, more repetitions (about 2 minutes)
-#   bash tests/bench/run.sh --quick    quick: 2 s closed loops, few repetitions (what tests/run.sh runs)
+#   bash tests/bench/run.sh            full: 20 s closed loops and DDS loops, a one-hour bag, more
+#                                      repetitions; release builds (about 15 minutes)
+#   bash tests/bench/run.sh --quick    quick: 2 s closed loops, 1 s DDS loops, a one-minute bag, few
+#                                      repetitions; the debug node binaries (what tests/run.sh runs)
 #
 # Builds the small release binary wagon_bench (physics crates only, no ROS), runs the in-process
 # benchmarks and the Python baselines (SciPy, python-control, in the test venv), checks that every
-# method agrees on the coach displacement, and prints one table of medians and ratios. The JSON of
-# every part stays in target/bench/ (or $CARGO_TARGET_DIR/bench/). BENCHMARKS.md explains the table.
+# method agrees on the coach displacement; then the lockstep loop over DDS (tests/bench/dds_lockstep.sh:
+# three Rust processes against the rclpy controller) and the bags (tests/bench/bags.sh: recorder
+# against the Python mcap writer, analyze against read_bag + pandas), each DDS process inside a
+# private network namespace. Prints one table of medians and ratios. The JSON of every part and the
+# logs of the DDS and bag parts stay in target/bench/ (or $CARGO_TARGET_DIR/bench/). BENCHMARKS.md
+# explains the table.
 #
 # Adding a part: write a JSON file of rows (format in tests/bench/table.py) into "$results" below;
 # table.py prints it in its section ("dds", "recorder", ...).
@@ -59,10 +65,29 @@ echo "== in process: plant stepping and the Ziegler-Nichols tuner"
 "$bench" plant --steps "$plant_steps" --reps "$plant_reps" > "$results/20-plant.json"
 "$bench" tune --reps "$tune_reps" > "$results/30-tune.json"
 
-# DDS lockstep (three Rust nodes, rclpy controller, round trip): to be added here, inside a private
-# network namespace as tests/bench/dds_lockstep.sh does, writing "$results/40-dds.json".
-# Recorder (wagon_bag record against the Python mcap writer; analyze on a one-hour bag): to be
-# added here, writing "$results/50-recorder.json".
+# Over DDS and the bags: every DDS process runs inside a private network namespace (loopback
+# only) with its own ROS_DOMAIN_ID; dds_lockstep.sh and bags.sh set them up (and run standalone).
+# Full mode: a release build of the workspace. Quick mode: the debug binaries that tests/run.sh
+# has just built (a release build of the whole workspace would take minutes); the table says so.
+if [ "$quick" = 1 ]; then
+    nodes="$target/debug"
+    if [ ! -x "$nodes/wagon_plant" ] || [ ! -x "$nodes/examples/flood_publisher" ]; then
+        echo "== building the workspace (debug; tests/run.sh has usually done it)"
+        cargo build --workspace --bins --examples --locked -q
+    fi
+    dds_args=(--quick) bags_args=(--quick)
+else
+    echo "== building the workspace (release)"
+    cargo build --release --workspace --bins --examples --locked -q
+    nodes="$target/release"
+    dds_args=() bags_args=()
+fi
+echo "== over DDS: the paper's PID loop in lockstep, three Rust processes against the rclpy controller"
+bash tests/bench/dds_lockstep.sh "${dds_args[@]}" --bin "$nodes" | tee "$results/dds.log"
+"$py" tests/bench/rows.py dds "$results/dds.log" "$results/40-dds.json"
+echo "== bags: wagon_bag record against the Python mcap writer; analyze against read_bag + pandas"
+bash tests/bench/bags.sh "${bags_args[@]}" --bin "$nodes" | tee "$results/bags.log"
+"$py" tests/bench/rows.py recorder "$results/bags.log" "$results/50-recorder.json"
 
 echo "== results ($(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //'); medians; JSON in $results)"
 "$py" tests/bench/table.py "$results"/[0-9]*.json

@@ -23,8 +23,8 @@ SECTIONS = {
     "closed_loop": "In process: the paper's PID closed loop (plant 1e-4 s, PID 1 ms)",
     "plant": "In process: bare plant stepping",
     "tune": "In process: Ziegler-Nichols tuner (wagon tune)",
-    "dds": "Over DDS: lockstep loop",
-    "recorder": "Recording",
+    "dds": "Over DDS: the paper's PID loop in lockstep, 1 ms control period (each run in a private network namespace)",
+    "recorder": "Recording and reading bags (wagon_bag record: 12-byte rosgraph_msgs/Clock messages over DDS; analyze: a wagon run bag)",
 }
 
 
@@ -120,6 +120,26 @@ def main(paths):
     if once:
         x, basis = ratio(once, by_id)
         print(f"  (against the fastest SciPy route, dlsim on the 1 ms closed-loop LTI: {x:,.1f}x, {basis} time)")
+    rust, rcl = by_id.get("dds_rust"), by_id.get("dds_rclpy")
+    caveat = {}
+    for r in (rust, by_id.get("rec_unpaced")):
+        if r and r.get("build", "release") != "release":
+            caveat[r["section"]] = f" [{r['build']} build: not a performance figure]"
+    if rust:
+        rate = rust["steps_per_s"]
+        print(f"  DDS lockstep >= 5,000 steps/s: {rate:,.0f} ({'met' if rate >= 5000 else 'NOT met'})"
+              + caveat.get("dds", ""))
+    if rust and rcl:
+        x = rust["steps_per_s"] / rcl["steps_per_s"]
+        print(f"  DDS lockstep >= 3x the rclpy-controller loop: {x:.2f}x ({'met' if x >= 3 else 'NOT met'})"
+              + caveat.get("dds", ""))
+    rec, paced = by_id.get("rec_unpaced"), by_id.get("rec_paced")
+    if rec:
+        lossless = rec["no_loss"] and (paced is None or paced["no_loss"])
+        print(f"  recorder >= 100,000 msg/s with no loss: {rec['rate']:,.0f} msg/s unpaced"
+              + (f", {paced['rate']:,.0f} msg/s paced at 100,000" if paced else "")
+              + f", {'no loss' if lossless else 'LOSS'} ({'met' if lossless and rec['rate'] >= 100000 else 'NOT met'})"
+              + caveat.get("recorder", ""))
     if versions:
         print("\n" + ", ".join(f"{k} {v}" for k, v in versions.items()))
 
