@@ -263,6 +263,21 @@ pub fn resolve_params(
     Ok((values, warnings))
 }
 
+/// Checks the start parameters of node `default_name` (renamed as the command line says) without
+/// opening DDS: call it before creating the context, so that a bad value, type or name stops the
+/// executable at once, with the message [`WagonNode::new`] would give.
+pub fn check_start(
+    args: &RosArgs,
+    default_name: &str,
+    decls: &[ParamDecl],
+) -> Result<BTreeMap<String, ParamValue>, Error> {
+    let name = args.node_name(default_name);
+    let namespace = args.namespace(default_name, "/");
+    let node_name = NodeName::new(&namespace, &name)
+        .map_err(|e| Error::Name(format!("node {namespace} {name}: {e:?}")))?;
+    resolve_params(decls, args, &node_name.fully_qualified_name()).map(|(values, _)| values)
+}
+
 /// The [`NodeOptions`] of a wagon node: rosout on, ros2-client's parameter services off
 /// ([`ParamServer`] serves them, without ros2-client's spinner; see [`crate::param_server`]).
 pub fn node_options() -> NodeOptions {

@@ -546,6 +546,7 @@ fn run() -> Result<(), Box<dyn Error>> {
     let args = RosArgs::from_env()?;
     let shutdown = wagon_ros::shutdown::on_signal()?;
     let decls = declarations();
+    wagon_ros::node::check_start(&args, topics::node_names::PID_CONTROLLER, &decls)?;
     let context = context_from_env()?;
     let mut node = WagonNode::new(&context, &args, topics::node_names::PID_CONTROLLER, &decls)?;
     let settings = Settings::from_params(|name| node.param(name))?;

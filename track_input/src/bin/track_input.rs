@@ -421,6 +421,7 @@ fn run() -> Result<(), Box<dyn Error>> {
     let args = RosArgs::from_env()?;
     let shutdown = wagon_ros::shutdown::on_signal()?;
     let decls = declarations()?;
+    wagon_ros::node::check_start(&args, topics::node_names::TRACK_INPUT, &decls)?;
     let context = context_from_env()?;
     let mut node = WagonNode::new(&context, &args, topics::node_names::TRACK_INPUT, &decls)?;
     // `ros2 param set` is refused, with the reason, for a set that makes no track.
