@@ -192,7 +192,10 @@ enum Value {
 
 /// A message of a wagon topic decoded for an [`Assembler`] (on any thread), or why it was refused;
 /// nothing for other topics.
-pub struct Decoded(Option<(Signal, std::result::Result<(u64, Value), String>)>);
+pub struct Decoded(Option<(Signal, DecodeResult)>);
+
+/// (stamp ns, value) of a decoded message, or why it was refused.
+type DecodeResult = std::result::Result<(u64, Value), String>;
 
 impl Decoded {
     /// Decodes `data` (CDR with its header) of `topic`.

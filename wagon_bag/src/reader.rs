@@ -732,6 +732,9 @@ pub struct MessageRef<'m> {
     pub data: &'m [u8],
 }
 
+/// A pending message in [`Messages`]' merge heap (ordered by log time first).
+type HeapEntry = (u64, u64, usize, usize, usize);
+
 /// Iterator over messages in log-time order: a merge of the chunks by their start times.
 ///
 /// Chunks that follow each other in time (what a recorder writes) are read straight through;
@@ -743,7 +746,7 @@ pub struct Messages<'a> {
     blocks: Vec<(usize, usize)>,
     next_block: usize,
     /// (log time, order, slot, message index, topic index).
-    heap: BinaryHeap<Reverse<(u64, u64, usize, usize, usize)>>,
+    heap: BinaryHeap<Reverse<HeapEntry>>,
     /// Messages of a chunk in log-time order that no other loaded chunk overlaps:
     /// (slot, message index, topic index).
     straight: VecDeque<(usize, usize, usize)>,
