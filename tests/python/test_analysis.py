@@ -110,6 +110,13 @@ def csv_export(paper, tmp_path_factory):
 # ---- (1) read_bag on this project's bags
 
 
+def one_per_step(frame):
+    """wagon_analysis.one_per_step, checking that a re-published step is the same message again."""
+    values = frame.drop(columns=[c for c in ("log_time_ns",) if c in frame.columns])
+    assert (values.groupby(level=0).nunique(dropna=False) <= 1).all().all(), "a step twice, with other values"
+    return wagon_analysis.one_per_step(frame)
+
+
 @pytest.mark.parametrize("run", ["passive", "pid"])
 def test_read_bag_has_every_topic_with_the_metadata_counts(paper, frames, run):
     info = bag_info(getattr(paper, run))
@@ -121,9 +128,10 @@ def test_read_bag_has_every_topic_with_the_metadata_counts(paper, frames, run):
     for topic, meta in info.topics.items():
         assert len(got[topic]) == meta.count, topic
     for topic in expected_topics:
-        assert len(got[topic]) == STEPS, topic
+        steps = one_per_step(got[topic])
+        assert len(steps) == STEPS, topic
         # index = sim time: the stamps of step k are k ms
-        np.testing.assert_array_equal(np.round(got[topic].index.to_numpy() * 1000).astype(int), np.arange(STEPS))
+        np.testing.assert_array_equal(np.round(steps.index.to_numpy() * 1000).astype(int), np.arange(STEPS))
     clock = got["/clock"]
     np.testing.assert_array_equal(clock.index.to_numpy(), (clock["clock.sec"] * 10**9 + clock["clock.nanosec"]) / 1e9)
     imu = got["/coach/accelerometer"]
@@ -134,7 +142,7 @@ def test_read_bag_has_every_topic_with_the_metadata_counts(paper, frames, run):
 
 @pytest.mark.parametrize("run", ["passive", "pid"])
 def test_read_bag_values_equal_the_rust_csv_export(frames, csv_export, run):
-    got, csv = frames[run], csv_export[run]
+    got, csv = {t: one_per_step(f) for t, f in frames[run].items()}, csv_export[run]
     assert len(csv) == STEPS
     state = got["/wagon/state"]
     np.testing.assert_array_equal(state.index.to_numpy(), csv["time"].to_numpy())
@@ -250,7 +258,7 @@ def test_collector_got_every_step_of_wagon_state_and_the_bags_values(paper, fram
         state = live.frames[i]["/wagon/state"]
         assert live.missing[i] == [], f"{run}: {len(live.missing[i])} steps lost, first {live.missing[i][:5]} ns"
         assert len(state) == STEPS, f"{run}: {len(state)} of {STEPS} steps"
-        bag_state = frames[run]["/wagon/state"]
+        bag_state = one_per_step(frames[run]["/wagon/state"])
         np.testing.assert_array_equal(state.index.to_numpy(), bag_state.index.to_numpy())
         np.testing.assert_array_equal(state["position.coach"].to_numpy(), bag_state["position.coach"].to_numpy())
         np.testing.assert_array_equal(state["velocity.bogie"].to_numpy(), bag_state["velocity.bogie"].to_numpy())

@@ -8,7 +8,7 @@
 * :mod:`wagon_analysis.compare`: peak/RMS per body and the comfort figures of ``wagon_bag analyze``.
 """
 
-from .bag import BagError, BagInfo, bag_info, flatten, read_bag
+from .bag import BagError, BagInfo, bag_info, flatten, one_per_step, read_bag
 
-__all__ = ["BagError", "BagInfo", "bag_info", "flatten", "read_bag"]
+__all__ = ["BagError", "BagInfo", "bag_info", "flatten", "one_per_step", "read_bag"]
 __version__ = "0.1.0"

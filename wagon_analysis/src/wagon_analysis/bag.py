@@ -444,13 +444,23 @@ def frame_from_blocks(times_ns, blocks) -> pd.DataFrame:
     return df
 
 
+def one_per_step(frame: pd.DataFrame) -> pd.DataFrame:
+    """The rows of a topic's DataFrame with the first message of each sim time only.
+
+    The plant re-publishes a step until its peers have answered it (its ``resend_interval``), so a
+    bag may hold a step twice, identical but for ``log_time_ns``: per-step figures use this.
+    """
+    return frame[~frame.index.duplicated(keep="first")]
+
+
 def read_bag(path, topics: Iterable[str] | None = None) -> dict[str, pd.DataFrame]:
     """Every topic of a bag as a pandas DataFrame.
 
     The index (``time``) is sim time in seconds: ``header.stamp`` of stamped messages, the ``clock``
     field of ``rosgraph_msgs/Clock``, the log time otherwise. Columns are the flattened fields (see
     :func:`flatten`) and ``log_time_ns``, the time the message was recorded. Rows are in log-time
-    order. Topics listed in the metadata but without messages give an empty DataFrame.
+    order, every message recorded (a step the plant re-published is there twice: see
+    :func:`one_per_step`). Topics listed in the metadata but without messages give an empty DataFrame.
     ``topics`` restricts the reading to these topics.
 
     Raises :class:`BagError` (naming the file and the problem) for a missing path, a directory that

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .bag import BagError, bag_info, read_bag
+from .bag import BagError, bag_info, one_per_step, read_bag
 
 BODIES = ("coach", "bogie")
 STATE = "/wagon/state"
@@ -56,7 +56,7 @@ def series(frames: dict[str, pd.DataFrame], body: str, quantity: str) -> pd.Seri
     if df is None or column not in df.columns:
         have = ", ".join(sorted(frames)) or "no topic"
         raise BagError(f"no {column} on {topic} (a wagon run has it; this has {have})")
-    return df[column].astype(float)
+    return one_per_step(df)[column].astype(float)
 
 
 def raw_figures(frames: dict[str, pd.DataFrame]) -> dict[str, dict[str, float]]:

@@ -272,6 +272,9 @@ impl ComfortMonitor {
     }
 }
 
+/// How long the plant waits after `wait_for_subscribers` is met before step 0.
+const SUBSCRIBER_SETTLE: Duration = Duration::from_millis(500);
+
 /// Rail heights while the track node is lost (`on_peer_loss = continue`): a flat track, m.
 const FLAT_TRACK: [f64; 4] = [0.0; 4];
 
@@ -504,6 +507,9 @@ fn run() -> Result<(), String> {
                     _ = FutureExt::fuse(Timer::after(Duration::from_millis(20))) => {}
                 }
             }
+            // Discovered is not yet matched: give both sides' writer-reader matching a moment, or
+            // step 0 can reach a subscriber that has not matched this writer yet and be dropped.
+            Timer::after(SUBSCRIBER_SETTLE).await;
         }
 
         let duration = node.param_f64("duration").unwrap_or(20.0);
