@@ -8,6 +8,7 @@ its own network namespace (nested in tests/run.sh's). The full hour: `bash tests
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -32,3 +33,6 @@ def test_soak_short(tmp_path):
         ["wagon", "wagon_bag", "track_input", "pid_controller", "wagon_plant"])
     per_step = [r for r in report["bags"] if r["topic"] != "/ride/comfort"]
     assert len(per_step) == 14 and all(r["missing"] == 0 and r["last_step"] == 30000 for r in per_step)
+    # 2 x 44 MB of bags: pytest keeps the last three runs' directories.
+    shutil.rmtree(keep / "run" / "pid" / "bag")
+    shutil.rmtree(keep / "recorder_bag")

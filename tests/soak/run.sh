@@ -81,7 +81,9 @@ started=$(date +%s)
 set +e
 unshare --map-root-user --net sh -c '
     ip link set lo up && ip link set lo multicast on || exit 1
-    export WAGON_NETNS=1 ROS_DOMAIN_ID=$1 RUST_LOG=info
+    # No RUST_LOG: the nodes log with their own filters (info, rustdds=warn); RUST_LOG=info adds a line
+    # from RustDDS per dropped wake-up on a busy machine (1.7 GB of logs over 1 100 s of sim time once).
+    export WAGON_NETNS=1 ROS_DOMAIN_ID=$1
     bin=$2 out=$3 interval=$4 depth=$5 compression=$6
     rss() { # pid -> VmRSS in kB, empty once the process is gone
         sed -n "s/^VmRSS:[[:space:]]*\([0-9]*\) kB/\1/p" /proc/$1/status 2>/dev/null
