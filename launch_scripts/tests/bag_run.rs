@@ -106,15 +106,27 @@ fn wagon_run_leaves_a_bag_per_run_and_prints_the_table_of_wagon_simulate() {
         let bag = p.bag(run);
         assert!(bag.join("metadata.yaml").is_file(), "{}", bag.display());
         // Every topic of the run, one message per step: /clock, the rails, the state, both
-        // accelerometers, the applied force and, controlled, the command.
+        // accelerometers, the applied force and, controlled, the command; and /ride/comfort once
+        // per second. A step the plant re-published while its peers started is there twice.
         let topics = if run == "pid" { 7 } else { 6 };
-        assert!(
-            p.run_stderr.contains(&format!(
-                "{run}: recorded {} messages on {topics} topics",
-                topics * (STEPS + 1)
-            )),
-            "{}",
-            p.run_stderr
+        let line = p
+            .run_stderr
+            .lines()
+            .find(|l| l.contains(&format!("{run}: recorded ")))
+            .unwrap_or_else(|| panic!("no `recorded` line for {run}: {}", p.run_stderr));
+        let numbers: Vec<u64> = line
+            .split_whitespace()
+            .filter_map(|w| w.parse().ok())
+            .collect();
+        let b = wagon_bag::Bag::open(&bag).unwrap();
+        let repeats: u64 = distinct_messages(&bag)
+            .iter()
+            .map(|(t, m)| b.topic(t).unwrap().message_count - m.len() as u64)
+            .sum();
+        assert_eq!(
+            numbers[..2],
+            [topics * (STEPS + 1) + 20 + repeats, topics + 1],
+            "{line}"
         );
         assert!(
             p.run_stderr.contains(&bag.display().to_string()),
@@ -347,18 +359,37 @@ fn the_python_readers_decode_every_message_as_the_nodes_published_it() {
     ];
     let r = &v["rosbags"];
     let m = &v["mcap"];
-    assert_eq!(r["message_count"], 7 * (STEPS + 1));
-    assert_eq!(m["statistics"]["message_count"], 7 * (STEPS + 1));
+    // Per topic the messages in the bag: one per step, and a step the plant re-published while its
+    // peers started twice (the same bytes).
+    let counts: BTreeMap<String, u64> = {
+        let b = wagon_bag::Bag::open(p.bag("pid")).unwrap();
+        b.topics()
+            .iter()
+            .map(|t| (t.name.clone(), t.message_count))
+            .collect()
+    };
+    for (topic, distinct) in distinct_messages(&p.bag("pid")) {
+        let expected = if topic == "/ride/comfort" {
+            20
+        } else {
+            STEPS + 1
+        };
+        assert_eq!(distinct.len() as u64, expected, "{topic}");
+    }
+    let total: u64 = counts.values().sum();
+    assert_eq!(r["message_count"], total);
+    assert_eq!(m["statistics"]["message_count"], total);
     assert_eq!(m["profile"], "ros2");
     assert_eq!(m["log_time_ordered"], true);
     for (topic, ty) in topics {
+        let count = counts[topic];
         assert_eq!(r["topics"][topic]["type"], ty, "{topic}");
-        assert_eq!(r["topics"][topic]["count"], STEPS + 1, "{topic}");
-        assert_eq!(r["read_counts"][topic], STEPS + 1, "{topic}");
-        assert_eq!(m["counts"][topic], STEPS + 1, "{topic}");
+        assert_eq!(r["topics"][topic]["count"], count, "{topic}");
+        assert_eq!(r["read_counts"][topic], count, "{topic}");
+        assert_eq!(m["counts"][topic], count, "{topic}");
         assert_eq!(m["channels"][topic]["schema"], ty, "{topic}");
         let agree = &r["values"][topic];
-        assert_eq!(agree["decoded"], STEPS + 1, "{topic}");
+        assert_eq!(agree["decoded"], count, "{topic}");
         assert_eq!(
             agree["differ"], 0,
             "rosbags and mcap_ros2 disagree on {topic}: {agree:#}"
@@ -380,11 +411,25 @@ fn the_python_readers_decode_every_message_as_the_nodes_published_it() {
     for line in text.lines() {
         let entry: Value = serde_json::from_str(line).unwrap();
         let topic = entry["topic"].as_str().unwrap();
-        let k = *seen.entry(topic.to_owned()).or_default();
-        *seen.get_mut(topic).unwrap() += 1;
-        let row = &want[k as usize];
+        if topic == "/ride/comfort" {
+            continue; // ride_comfort_at_the_end_equals_analyze_of_the_bag
+        }
         let msg = &entry["msg"];
-        let ns = k * 1_000_000;
+        // The step from the message's own stamp; a re-published step's second copy is skipped.
+        let t = if topic == "/clock" {
+            &msg["clock"]
+        } else {
+            &msg["header"]["stamp"]
+        };
+        let ns = t["sec"].as_u64().unwrap() * 1_000_000_000 + t["nanosec"].as_u64().unwrap();
+        let k = ns / 1_000_000;
+        let next = seen.entry(topic.to_owned()).or_default();
+        if k < *next {
+            continue;
+        }
+        assert_eq!(k, *next, "{topic}: a step missing before step {k}");
+        *next += 1;
+        let row = &want[k as usize];
         let stamp = serde_json::json!({"sec": ns / 1_000_000_000, "nanosec": ns % 1_000_000_000});
         let f = |v: &Value| v.as_f64().unwrap_or_else(|| panic!("{topic} {k}: {v}"));
         match topic {
@@ -559,6 +604,21 @@ fn ride_comfort_at_the_end_equals_analyze_of_the_bag() {
     }
 }
 
+/// Per topic the messages of a bag with a re-published step's second copy (the same bytes right
+/// after the first) left out.
+fn distinct_messages(path: &Path) -> BTreeMap<String, Vec<Vec<u8>>> {
+    let bag = wagon_bag::Bag::open(path).unwrap();
+    let mut out: BTreeMap<String, Vec<Vec<u8>>> = BTreeMap::new();
+    for m in bag.messages() {
+        let m = m.unwrap();
+        let list = out.entry(m.topic.to_string()).or_default();
+        if list.last() != Some(&m.data) {
+            list.push(m.data);
+        }
+    }
+    out
+}
+
 /// `wagon simulate paper --bag` writes the bags `wagon run paper` records: per topic the same
 /// messages, byte for byte, in the same order (a step the plant re-sent while its peers were
 /// still starting is in the run's bag twice, identical; it is counted once here).
@@ -575,21 +635,9 @@ fn simulate_bag_holds_the_messages_of_the_run_byte_for_byte() {
             .unwrap(),
         "wagon simulate paper --bag",
     );
-    let by_topic = |path: &Path| {
-        let bag = wagon_bag::Bag::open(path).unwrap();
-        let mut out: BTreeMap<String, Vec<Vec<u8>>> = BTreeMap::new();
-        for m in bag.messages() {
-            let m = m.unwrap();
-            let list = out.entry(m.topic.to_string()).or_default();
-            if list.last() != Some(&m.data) {
-                list.push(m.data);
-            }
-        }
-        out
-    };
     for run in ["passive", "pid"] {
-        let from_run = by_topic(&p.bag(run));
-        let from_simulate = by_topic(&simulated.join(run).join("bag"));
+        let from_run = distinct_messages(&p.bag(run));
+        let from_simulate = distinct_messages(&simulated.join(run).join("bag"));
         assert_eq!(
             from_run.keys().collect::<Vec<_>>(),
             from_simulate.keys().collect::<Vec<_>>(),
