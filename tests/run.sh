@@ -33,7 +33,7 @@ echo "== running every test inside a private network namespace (loopback only)"
 exec unshare --map-root-user --net sh -c '
     ip link set lo up && ip link set lo multicast on || exit 1
     export WAGON_NETNS=1
-    cargo test --workspace --locked --offline "$@" || exit $?
+    cargo test --workspace --locked --offline --no-fail-fast "$@" || exit $?
     echo "== Python tests with real rclpy peers"
     "$WAGON_VENV/bin/python" -m pytest -q tests/python
 ' sh "$@"
