@@ -82,21 +82,27 @@ impl Drop for Host {
     }
 }
 
-fn sh(script: &str) {
-    let status = Command::new("sh").args(["-ec", script]).status().unwrap();
-    assert!(status.success(), "{script}");
-}
-
-/// `n` hosts, each a network namespace with a veth into bridge `bridge` of the test's namespace
-/// and the address 10.77.0.(first + i)/24, multicast routed to the veth.
+/// `n` hosts, each a network namespace with a veth into bridge `bridge` of a "switch" namespace of
+/// their own (not the test's, whose only interface must stay loopback: the DDS tests running beside
+/// this one check it), with the address 10.77.0.(first + i)/24 and multicast routed to the veth.
+/// The switch is the last element; every namespace goes when its holder is dropped.
 fn hosts_on_a_bridge(bridge: &str, prefix: &str, first: usize, n: usize) -> Vec<Host> {
-    let hosts: Vec<Host> = (0..n).map(|_| Host::new()).collect();
-    sh(&format!(
+    let switch = Host::new();
+    let in_switch = |script: String| {
+        let status = switch
+            .command("sh")
+            .args(["-ec", &script])
+            .status()
+            .unwrap();
+        assert!(status.success(), "{script}");
+    };
+    in_switch(format!(
         "ip link add {bridge} type bridge && ip link set {bridge} up && ip link set {bridge} multicast on"
     ));
+    let mut hosts: Vec<Host> = (0..n).map(|_| Host::new()).collect();
     for (i, h) in hosts.iter().enumerate() {
         let (outer, inner) = (format!("{prefix}{i}"), format!("{prefix}{i}h"));
-        sh(&format!(
+        in_switch(format!(
             "ip link add {outer} type veth peer name {inner} && ip link set {inner} netns {pid} && \
              ip link set {outer} master {bridge} && ip link set {outer} up",
             pid = h.pid()
@@ -115,6 +121,7 @@ fn hosts_on_a_bridge(bridge: &str, prefix: &str, first: usize, n: usize) -> Vec<
             .unwrap();
         assert!(status.success());
     }
+    hosts.push(switch);
     hosts
 }
 
@@ -215,9 +222,6 @@ fn nodes_on_three_hosts_joined_by_veth_give_the_same_result() {
             "{node} was not on host {host}: {log}"
         );
     }
-    let _ = Command::new("ip")
-        .args(["link", "del", "wagonbr0"])
-        .status();
     for run in ["passive", "pid"] {
         let a = rows(&simulated.join(format!("{run}.csv")));
         let b = rows(&dir.join("dds").join(format!("{run}.csv")));
