@@ -229,7 +229,7 @@ fn parameters_change_the_track_while_running() {
     );
     assert_eq!(r[0]["successful"], false, "{r}");
     assert!(
-        r[0]["reason"].as_str().unwrap().contains("1..6"),
+        r[0]["reason"].as_str().unwrap().contains("1..=6"),
         "{}",
         r[0]["reason"]
     );
