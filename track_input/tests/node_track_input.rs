@@ -203,7 +203,7 @@ fn parameters_change_the_track_while_running() {
     }
     let Some(python) = python() else { return };
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let node = node(&[]);
+    let _node = node(&[]);
     let mut plant = Plant::new();
     assert_eq!(plant.ask(0, Duration::from_secs(30)), [1.0, 0.0, 0.0, 0.0]);
 
@@ -239,19 +239,19 @@ fn parameters_change_the_track_while_running() {
         .unwrap()
         .contains("steps, bump, sine"));
 
-    // Accepted as a double but refused by the crate when the track is rebuilt: logged, and the
-    // previous track stays.
+    // A double, but a set that makes no track: refused as a whole with the crate's reason, and
+    // the previous track stays.
     let r = rclpy_set(&python, serde_json::json!([["length", -1.0]]));
-    assert_eq!(r[0]["successful"], true, "{r}");
+    assert_eq!(r[0]["successful"], false, "{r}");
+    assert!(
+        r[0]["reason"].as_str().unwrap().contains("length"),
+        "{}",
+        r[0]["reason"]
+    );
     let t2 = t + MS;
     assert_eq!(
         bits(plant.ask(t2, Duration::from_secs(5))),
         bits(bump.rail_heights(seconds(t2)))
-    );
-    let log = node.stderr();
-    assert!(
-        log.contains("track not rebuilt") && log.contains("`length`"),
-        "{log}"
     );
 }
 
