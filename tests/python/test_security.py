@@ -72,18 +72,26 @@ class Forger:
         self.next_blind = 0
         node.create_subscription(Clock, "/clock", self.answer, reliable(1000))
 
+    def send(self, publisher, msg):
+        """Publish, or drop when the reliable writer stays full (a flood outruns the plant)."""
+        try:
+            publisher.publish(msg)
+        except Exception as e:  # rclpy's RCLError: "cannot publish data" on a full writer
+            if "publish" not in str(e):
+                raise
+
     def answer(self, clock):
         self.heard += 1
         t = clock.clock.sec * 1_000_000_000 + clock.clock.nanosec
-        self.commands.publish(forged_command(t))
-        self.rails.publish(forged_rails(t))
+        self.send(self.commands, forged_command(t))
+        self.send(self.rails, forged_rails(t))
 
     def flood(self, n=10):
         """Forged inputs for the next n steps of the run, cycling, without having heard anything."""
         for _ in range(n):
             t = self.next_blind * PERIOD_NS
-            self.commands.publish(forged_command(t))
-            self.rails.publish(forged_rails(t))
+            self.send(self.commands, forged_command(t))
+            self.send(self.rails, forged_rails(t))
             self.next_blind = (self.next_blind + 1) % (self.steps + 1)
 
     def spin(self):
