@@ -278,51 +278,64 @@ const SUBSCRIBER_SETTLE: Duration = Duration::from_millis(500);
 /// Rail heights while the track node is lost (`on_peer_loss = continue`): a flat track, m.
 const FLAT_TRACK: [f64; 4] = [0.0; 4];
 
-/// Which peers the plant has given up waiting for (`on_peer_loss = continue`).
-#[derive(Default)]
-struct Peers {
-    rails_lost: bool,
-    command_lost: bool,
+/// A peer the plant may give up waiting for (`on_peer_loss = continue`), and what it does then.
+struct LostPeer {
+    topic: &'static str,
+    node: &'static str,
+    /// What the plant goes on with, for the warning.
+    fallback: &'static str,
+    /// What the peer gives again when it rejoins, for the log.
+    gives: &'static str,
+    lost: bool,
 }
 
-impl Peers {
-    fn lose_rails(&mut self, k: u64, stamp_ns: u64, silent_s: f64) {
-        self.rails_lost = true;
+impl LostPeer {
+    fn lose(&mut self, k: u64, stamp_ns: u64, silent_s: f64) {
+        self.lost = true;
         log::warn!(
-            "no {} from /{} for step {k} (t = {} s) after {silent_s:.1} s: continuing on a flat track (on_peer_loss = continue)",
-            topics::TRACK_IRREGULARITY.name,
-            topics::node_names::TRACK_INPUT,
-            seconds(stamp_ns)
+            "no {} from /{} for step {k} (t = {} s) after {silent_s:.1} s: continuing {} (on_peer_loss = continue)",
+            self.topic,
+            self.node,
+            seconds(stamp_ns),
+            self.fallback
         );
     }
 
-    fn lose_command(&mut self, k: u64, stamp_ns: u64, silent_s: f64) {
-        self.command_lost = true;
-        log::warn!(
-            "no {} from /{} for step {k} (t = {} s) after {silent_s:.1} s: continuing passive, no actuator force (on_peer_loss = continue)",
-            topics::ACTUATOR_FORCE_COMMAND.name,
-            topics::node_names::PID_CONTROLLER,
-            seconds(stamp_ns)
-        );
-    }
-
-    fn rejoined_rails(&mut self, stamp_ns: u64) {
-        if std::mem::take(&mut self.rails_lost) {
+    fn rejoined(&mut self, stamp_ns: u64) {
+        if std::mem::take(&mut self.lost) {
             log::info!(
-                "/{} answers again at t = {} s: rail heights from it again",
-                topics::node_names::TRACK_INPUT,
-                seconds(stamp_ns)
+                "/{} answers again at t = {} s: {} from it again",
+                self.node,
+                seconds(stamp_ns),
+                self.gives
             );
         }
     }
+}
 
-    fn rejoined_command(&mut self, stamp_ns: u64) {
-        if std::mem::take(&mut self.command_lost) {
-            log::info!(
-                "/{} answers again at t = {} s: actuator force from it again",
-                topics::node_names::PID_CONTROLLER,
-                seconds(stamp_ns)
-            );
+/// Which peers the plant has given up waiting for.
+struct Peers {
+    rails: LostPeer,
+    command: LostPeer,
+}
+
+impl Default for Peers {
+    fn default() -> Peers {
+        Peers {
+            rails: LostPeer {
+                topic: topics::TRACK_IRREGULARITY.name,
+                node: topics::node_names::TRACK_INPUT,
+                fallback: "on a flat track",
+                gives: "rail heights",
+                lost: false,
+            },
+            command: LostPeer {
+                topic: topics::ACTUATOR_FORCE_COMMAND.name,
+                node: topics::node_names::PID_CONTROLLER,
+                fallback: "passive, no actuator force",
+                gives: "actuator force",
+                lost: false,
+            },
         }
     }
 }
@@ -560,8 +573,8 @@ fn run() -> Result<(), String> {
             let continue_on_loss = node.param("on_peer_loss").and_then(|v| v.as_str().map(|s| s == "continue")).unwrap_or(false);
             let inputs = if lockstep {
                 // A lost peer is not waited for: its fallback stands unless it answers this step.
-                let mut got_rails = peers.rails_lost.then_some(FLAT_TRACK);
-                let mut got_command = (!needs_command || peers.command_lost).then_some(0.0);
+                let mut got_rails = peers.rails.lost.then_some(FLAT_TRACK);
+                let mut got_command = (!needs_command || peers.command.lost).then_some(0.0);
                 let timeout_s = if k == 0 {
                     node.param_f64("startup_timeout").unwrap_or(60.0)
                 } else {
@@ -580,8 +593,8 @@ fn run() -> Result<(), String> {
                         m = rails.next().fuse() => match m {
                             Some(Ok((msg, _))) => match wire::parse_rail_heights(&msg) {
                                 Ok((s, h)) => match rail_gate.check(s, stamp_ns) {
-                                    Ok(()) if s == stamp_ns && (got_rails.is_none() || peers.rails_lost) => {
-                                        peers.rejoined_rails(stamp_ns);
+                                    Ok(()) if s == stamp_ns && (got_rails.is_none() || peers.rails.lost) => {
+                                        peers.rails.rejoined(stamp_ns);
                                         got_rails = Some(h);
                                     }
                                     Ok(()) => log::debug!("rail heights for t = {} s again (an answer of a re-published step)", seconds(s)),
@@ -595,8 +608,8 @@ fn run() -> Result<(), String> {
                         m = commands.next().fuse() => match m {
                             Some(Ok((msg, _))) => match wire::parse_force(topics::ACTUATOR_FORCE_COMMAND.name, &msg) {
                                 Ok((s, f)) => match command_gate.check(s, stamp_ns) {
-                                    Ok(()) if s == stamp_ns && needs_command && (got_command.is_none() || peers.command_lost) => {
-                                        peers.rejoined_command(stamp_ns);
+                                    Ok(()) if s == stamp_ns && needs_command && (got_command.is_none() || peers.command.lost) => {
+                                        peers.command.rejoined(stamp_ns);
                                         got_command = Some(f);
                                     }
                                     Ok(()) => log::debug!("force command for t = {} s again (an answer of a re-published step)", seconds(s)),
@@ -610,11 +623,11 @@ fn run() -> Result<(), String> {
                         _ = FutureExt::fuse(Timer::at(next_resend)) => {
                             if Instant::now() >= give_up && continue_on_loss {
                                 if got_rails.is_none() {
-                                    peers.lose_rails(k, stamp_ns, timeout_s);
+                                    peers.rails.lose(k, stamp_ns, timeout_s);
                                     got_rails = Some(FLAT_TRACK);
                                 }
                                 if got_command.is_none() {
-                                    peers.lose_command(k, stamp_ns, timeout_s);
+                                    peers.command.lose(k, stamp_ns, timeout_s);
                                     got_command = Some(0.0);
                                 }
                                 continue;
@@ -659,7 +672,7 @@ fn run() -> Result<(), String> {
                         m = rails.next().fuse() => if let Some(Ok((msg, _))) = m {
                             match wire::parse_rail_heights(&msg) {
                                 Ok((s, h)) => match rail_gate.check(s, stamp_ns) {
-                                    Ok(()) => { peers.rejoined_rails(s); latest_rails = h; last_input_at = Instant::now(); }
+                                    Ok(()) => { peers.rails.rejoined(s); latest_rails = h; last_input_at = Instant::now(); }
                                     Err((reason, what)) => faults.refuse(topics::TRACK_IRREGULARITY.name, reason, what),
                                 },
                                 Err(err) => faults.wire(topics::TRACK_IRREGULARITY.name, &err),
@@ -668,7 +681,7 @@ fn run() -> Result<(), String> {
                         m = commands.next().fuse() => if let Some(Ok((msg, _))) = m {
                             match wire::parse_force(topics::ACTUATOR_FORCE_COMMAND.name, &msg) {
                                 Ok((s, f)) => match command_gate.check(s, stamp_ns) {
-                                    Ok(()) => { peers.rejoined_command(s); latest_command = f; last_command_at = Instant::now(); }
+                                    Ok(()) => { peers.command.rejoined(s); latest_command = f; last_command_at = Instant::now(); }
                                     Err((reason, what)) => faults.refuse(topics::ACTUATOR_FORCE_COMMAND.name, reason, what),
                                 },
                                 Err(err) => faults.wire(topics::ACTUATOR_FORCE_COMMAND.name, &err),
@@ -679,7 +692,7 @@ fn run() -> Result<(), String> {
                 }
                 let peer_timeout = node.param_f64("peer_timeout").unwrap_or(10.0);
                 let silent = last_input_at.elapsed().as_secs_f64();
-                if silent > peer_timeout && !peers.rails_lost {
+                if silent > peer_timeout && !peers.rails.lost {
                     if !continue_on_loss {
                         return Err(format!(
                             "realtime: no {} from /{} for {silent:.1} s",
@@ -687,12 +700,12 @@ fn run() -> Result<(), String> {
                             topics::node_names::TRACK_INPUT
                         ));
                     }
-                    peers.lose_rails(k, stamp_ns, silent);
+                    peers.rails.lose(k, stamp_ns, silent);
                     latest_rails = FLAT_TRACK;
                 }
                 // A dead controller must not leave its last force applied.
                 let silent = last_command_at.elapsed().as_secs_f64();
-                if needs_command && silent > peer_timeout && !peers.command_lost {
+                if needs_command && silent > peer_timeout && !peers.command.lost {
                     if !continue_on_loss {
                         return Err(format!(
                             "realtime: no {} from /{} for {silent:.1} s",
@@ -700,7 +713,7 @@ fn run() -> Result<(), String> {
                             topics::node_names::PID_CONTROLLER
                         ));
                     }
-                    peers.lose_command(k, stamp_ns, silent);
+                    peers.command.lose(k, stamp_ns, silent);
                     latest_command = 0.0;
                 }
                 PlantInputs {
