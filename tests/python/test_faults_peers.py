@@ -2,7 +2,10 @@
 node processes and a real rclpy observer. Nothing may hang past the timeout."""
 
 import itertools
+import os
+import re
 import signal
+import subprocess
 import time
 
 import pytest
@@ -10,7 +13,8 @@ from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 
 from test_nodes import collect, peer, start_all, stop  # noqa: F401  (peer is a fixture)
-from wagon_testlib import NodeProcess, node_params, short_paper_scenario, simulate_trace, stamp_ns
+from wagon_analysis import read_bag
+from wagon_testlib import NodeProcess, binary, node_params, short_paper_scenario, simulate_trace, stamp_ns
 
 PEER_TIMEOUT = 1.5
 
@@ -99,9 +103,13 @@ def test_realtime_controller_loss(peer, tmp_path, policy):
         pid.proc.kill()
         pid.wait(5)
         wait_for(peer, lambda: "continuing passive" in plant.output(), PEER_TIMEOUT + 10, "no warning", plant)
-        forces.clear()
-        wait_for(peer, lambda: len(forces) > 50, 10, "no forces while passive", plant)
-        assert all(f.wrench.force.z == 0.0 for f in forces[-20:])
+        # From the step the warning names on, no force (judged by stamp: under load rclpy may still
+        # be delivering older messages).
+        lost_at = float(re.search(r"\(t = ([0-9.]+) s\) after [0-9.]+ s: continuing passive", plant.output()).group(1))
+        lost_ns = round(lost_at * 1e9)
+        wait_for(peer, lambda: sum(stamp_ns(f.header) > lost_ns for f in forces) > 50, 10,
+                 "no forces while passive", plant)
+        assert all(f.wrench.force.z == 0.0 for f in forces if stamp_ns(f.header) > lost_ns)
         _, _, gains = node_params(scenario)
         (tmp_path / "restarted").mkdir()
         again = NodeProcess("pid_controller", gains, tmp_path / "restarted", peer.domain)
@@ -166,3 +174,128 @@ def test_a_subscriber_joining_mid_run_gets_every_step_from_then_on(peer, tmp_pat
     stamps = sorted({stamp_ns(m.header) // 1_000_000 for m in late})
     assert stamps and stamps[0] > 0 and len(stamps) > 500, stamps[:3]
     assert stamps == list(range(stamps[0], stamps[-1] + 1)), "gaps after joining"
+
+
+class Recorder:
+    """`wagon_bag record --all` as a process on the peer's domain."""
+
+    def __init__(self, tmp_path, domain):
+        self.bag = tmp_path / "recorded"
+        self.log_path = tmp_path / "wagon_bag.log"
+        self.log = open(self.log_path, "w")
+        self.proc = subprocess.Popen([binary("wagon_bag"), "record", "-o", str(self.bag), "--all"],
+                                     stdout=self.log, stderr=subprocess.STDOUT,
+                                     env=dict(os.environ, ROS_DOMAIN_ID=str(domain), RUST_LOG="info"))
+
+    def finish(self):
+        """SIGINT, as a user stops it; returns (exit code, output)."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGCONT)
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self.log.close()
+        return self.proc.returncode, self.log_path.read_text()
+
+    def lost(self, output, topic):
+        m = re.search(rf"^lost (\d+) messages on {re.escape(topic)}:", output, re.M)
+        return int(m.group(1)) if m else 0
+
+
+def recorded_steps(bag, topic):
+    """The steps (ms) of `topic`'s messages in the bag, in the order they were recorded."""
+    frames = read_bag(bag, [topic])
+    return [round(t * 1000) for t in frames[topic].index]
+
+
+def wait_exit(peer, proc, timeout):
+    deadline = time.monotonic() + timeout
+    while proc.poll() is None and time.monotonic() < deadline:
+        peer.spin_until(lambda: False, 0.2)
+    return proc.poll()
+
+
+def test_a_long_stalled_recorder_holds_up_nothing_and_counts_what_it_lost(peer, tmp_path):
+    """Lockstep: a recorder stopped (SIGSTOP) while the plant runs 12 000 steps ahead of it (more than
+    the 8192 samples a publisher keeps for a subscriber that does not acknowledge) neither slows
+    nor stops the run: the result is `wagon simulate`'s, bit for bit. Resumed (SIGCONT), it exits
+    cleanly with a valid bag, and what it recorded plus what it reports lost (from each
+    publisher's sequence numbers) is what was published over the steps it covers. How far past
+    the gap it gets before the plant exits depends on RustDDS's repair of a reader that far
+    behind (slow: tests/RELIABILITY-nodes.md), so it is not asserted here."""
+    ahead = 12_000
+    scenario = short_paper_scenario(duration=20.0)
+    reference = simulate_trace(scenario, tmp_path / "reference")[-1]
+    recorder = Recorder(tmp_path, peer.domain)
+    states, plant, others = [], None, []
+    try:
+        plant, others = start_all(tmp_path, peer, scenario)
+        collect(peer, "/wagon/state", JointState, states)
+        wait_for(peer, lambda: len(states) > 1000, 60, "no states", plant)
+        recorder.proc.send_signal(signal.SIGSTOP)
+        stalled_at = max(stamp_ns(m.header) for m in states) // 1_000_000
+        wait_for(peer, lambda: len(states) > stalled_at + ahead or plant.proc.poll() is not None, 120,
+                 "the run did not go on while the recorder was stopped", plant)
+        assert len(states) > stalled_at + ahead, ("the plant exited early", plant.output())
+        recorder.proc.send_signal(signal.SIGCONT)
+        assert wait_exit(peer, plant.proc, 120) == 0, plant.output()
+        peer.spin_until(lambda: any(stamp_ns(m.header) == 20_000_000_000 for m in states), 10)
+        time.sleep(1.0)
+    finally:
+        stop(others + [plant] if plant else others)
+        code, output = recorder.finish()
+    stamp, x, v = final_state(states)
+    assert stamp == 20_000_000_000
+    assert x[0] == float(reference["x_coach"]) and v[0] == float(reference["v_coach"]), (x, reference)
+    assert code == 0, output
+    steps = recorded_steps(recorder.bag, "/wagon/state")
+    first, last = min(steps), max(steps)
+    lost = recorder.lost(output, "/wagon/state")
+    # Every step missing from the bag between its first and last step is reported lost; more only
+    # by a step the plant re-published under load (two messages, one step: the rclpy peer, never
+    # stopped, counts those).
+    assert last >= stalled_at, (stalled_at, last)
+    missing = (last - first + 1) - len(set(steps))
+    in_range = [stamp_ns(m.header) // 1_000_000 for m in states]
+    in_range = [k for k in in_range if first <= k <= last]
+    republished = len(in_range) - len(set(in_range))
+    assert missing <= lost <= missing + republished, (missing, lost, republished, output[-2000:])
+    assert (lost > 0) == ("never reached the recorder" in output), output[-2000:]
+
+
+def test_a_recorder_stalled_in_a_realtime_run_resumes_without_a_gap_and_the_plant_keeps_time(peer, tmp_path):
+    """Realtime (1 kHz): the recorder stopped for 1.5 s (1500 samples a topic, within what each
+    publisher keeps for it) and continued: the plant keeps real time, and the recorder records on
+    from where it stopped, with no step missing and none reported lost. (It catches up at a few
+    hundred messages a second per topic above the publishing rate: what the plant published after
+    that, it had not received when the plant exited.)"""
+    duration = 10.0
+    scenario = short_paper_scenario(duration=duration)
+    recorder = Recorder(tmp_path, peer.domain)
+    states, plant, others = [], None, []
+    try:
+        plant, others = start_all(tmp_path, peer, scenario, {"stepping": "realtime", "rate": 1.0})
+        collect(peer, "/wagon/state", JointState, states)
+        wait_for(peer, lambda: len(states) > 500, 60, "no states", plant)
+        started = time.monotonic() - len(states) / 1000.0
+        recorder.proc.send_signal(signal.SIGSTOP)
+        peer.spin_until(lambda: False, 1.5)
+        resumed_at = max(stamp_ns(m.header) for m in states) // 1_000_000
+        recorder.proc.send_signal(signal.SIGCONT)
+        assert wait_exit(peer, plant.proc, 60) == 0, plant.output()
+        took = time.monotonic() - started
+        time.sleep(1.0)
+    finally:
+        stop(others + [plant] if plant else others)
+        code, output = recorder.finish()
+    assert took < duration + 2.0, took
+    assert code == 0, output
+    steps = sorted(set(recorded_steps(recorder.bag, "/wagon/state")))
+    assert steps[0] < 500, steps[0]
+    assert steps[-1] > resumed_at, (steps[-1], resumed_at)
+    assert steps == list(range(steps[0], steps[-1] + 1)), "a gap in the steps recorded"
+    assert recorder.lost(output, "/wagon/state") == 0, output[-2000:]
+    assert "never reached the recorder" not in output, output[-2000:]

@@ -49,7 +49,10 @@ def start_all(tmp_path, peer, scenario, plant_extra=None):
     if pid is not None:
         nodes.append(NodeProcess("pid_controller", pid, tmp_path, peer.domain))
         topics.append("/actuator/force_command")
-    assert peer.spin_until(lambda: all(peer.node.count_publishers(t) > 0 for t in topics), 30)
+    if not peer.spin_until(lambda: all(peer.node.count_publishers(t) > 0 for t in topics), 30):
+        stop(nodes)
+        raise AssertionError(f"rclpy did not discover the publishers of {topics} in 30 s\n"
+                             + "\n".join(n.output()[-1500:] for n in nodes))
     peer.spin_until(lambda: False, 0.3)
     plant_node = NodeProcess("wagon_plant", plant, tmp_path, peer.domain)
     return plant_node, nodes

@@ -30,14 +30,14 @@ struct Args {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let context = wagon_ros::context_from_env()?;
-    // Reliable, and a history that holds every message, so the writer never evicts one the
-    // recorder has not acknowledged: a lost message is the recorder's.
+    // Reliable keep-all: the writer waits for the recorder's acknowledgements (RustDDS's send
+    // window, 8192 samples) instead of running ahead of it and dropping what it has not taken,
+    // so a lost message is the recorder's. (A keep-last writer does not wait for a subscriber:
+    // vendor/README.md.)
     let qos = QosProfile::publisher_default()
         .reliability_reliable(WhenFull::Wait(Duration::from_secs(10)))
         .durability(Durability::Volatile)
-        .history(History::KeepLast {
-            depth: args.count.max(1) as usize,
-        });
+        .history(History::KeepAll);
     let publisher =
         RawPublisher::new(&context, None, &args.topic, "rosgraph_msgs/msg/Clock", &qos)?;
     let give_up = Instant::now() + Duration::from_secs_f64(args.wait);

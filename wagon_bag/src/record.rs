@@ -144,6 +144,68 @@ pub struct RecordSummary {
     pub stopped_by: StopReason,
     /// Named topics that never had a publisher.
     pub never_seen: Vec<String>,
+    /// Messages that were published while the recorder was subscribed but never reached it, per
+    /// topic (only topics that lost some): see [`Continuity`].
+    pub lost: BTreeMap<String, u64>,
+}
+
+/// Finds the messages a recorder never received from each publisher's sequence numbers. A DDS
+/// writer numbers its samples 1, 2, 3, …; a reliable one sends a GAP for those it no longer
+/// holds, so numbers missing between the first and the last seen from one writer are samples
+/// lost: the recorder fell further behind than the publisher keeps samples for it (a stalled or
+/// starved recorder), or than its own `--reader-depth`. After a stall RustDDS may deliver a
+/// repaired sample after newer ones; it is then no longer counted as lost. What a publisher
+/// sent before the recorder matched it is not counted.
+#[derive(Debug, Default)]
+pub struct Continuity {
+    writers: std::collections::HashMap<(TopicId, [u8; 16]), SeenFrom>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct SeenFrom {
+    first: i64,
+    last: i64,
+    received: u64,
+}
+
+impl SeenFrom {
+    fn missing(&self) -> u64 {
+        ((self.last - self.first + 1) as u64).saturating_sub(self.received)
+    }
+}
+
+impl Continuity {
+    /// Notes sample `sequence_number` of writer `writer` on `topic`; returns how many numbers
+    /// of that writer it skipped past (not yet received; they may still arrive late).
+    pub fn see(&mut self, topic: TopicId, writer: [u8; 16], sequence_number: i64) -> u64 {
+        let seen = self.writers.entry((topic, writer)).or_insert(SeenFrom {
+            first: sequence_number,
+            last: sequence_number - 1,
+            received: 0,
+        });
+        if sequence_number == seen.last {
+            return 0; // a repeat
+        }
+        seen.received += 1;
+        if sequence_number < seen.first {
+            // Older than the first one seen: the range starts earlier.
+            seen.first = sequence_number;
+            return 0;
+        }
+        let skipped = (sequence_number - seen.last - 1).max(0) as u64;
+        seen.last = seen.last.max(sequence_number);
+        skipped
+    }
+
+    /// Messages on `topic` missing so far: numbers between the first and the last seen from each
+    /// of its writers that never arrived.
+    pub fn lost(&self, topic: TopicId) -> u64 {
+        self.writers
+            .iter()
+            .filter(|((t, _), _)| *t == topic)
+            .map(|(_, s)| s.missing())
+            .sum()
+    }
 }
 
 /// The default bag directory name, as `ros2 bag record` makes it (local time).
@@ -211,6 +273,36 @@ fn describe(q: &QosProfile) -> &'static str {
 }
 
 /// log time (when DDS received the sample) and publish time (the writer's stamp), ns.
+/// Writes `m` into the bag, noting (and warning of, throttled) samples of its writer that never
+/// arrived.
+fn keep(
+    writer: &mut BagWriter,
+    continuity: &mut Continuity,
+    throttle: &mut wagon_ros::faults::Throttle,
+    names: &std::collections::HashMap<TopicId, String>,
+    id: TopicId,
+    m: &RawMessage,
+) -> Result<(), Box<dyn Error>> {
+    let skipped = continuity.see(id, m.writer_guid.to_bytes(), m.sequence_number);
+    if skipped > 0 {
+        let topic = names.get(&id).map_or("?", String::as_str);
+        throttle.log(
+            log::Level::Warn,
+            topic,
+            format_args!(
+                "{topic}: {skipped} messages before #{} of publisher {:?} are missing (the \
+                 recorder fell behind what the publisher keeps for it); {} missing on this topic",
+                m.sequence_number,
+                m.writer_gid(),
+                continuity.lost(id)
+            ),
+        );
+    }
+    let (log_time, publish_time) = message_times(m);
+    writer.write(id, log_time, publish_time, &m.data)?;
+    Ok(())
+}
+
 fn message_times(m: &RawMessage) -> (u64, u64) {
     let log = m.dds_received_ns.unwrap_or(m.received_ns).max(0) as u64;
     let publish = m.source_timestamp_ns.map_or(log, |t| t.max(0) as u64);
@@ -298,6 +390,9 @@ pub fn run(args: &RecordArgs, ros_args: &RosArgs) -> Result<RecordSummary, Box<d
     let (tx, rx) = smol::channel::unbounded::<(TopicId, RawMessage)>();
     let mut recorded: BTreeMap<String, (TopicId, Recorded)> = BTreeMap::new();
     let mut refused: BTreeSet<(String, String)> = BTreeSet::new();
+    let mut names: std::collections::HashMap<TopicId, String> = std::collections::HashMap::new();
+    let mut continuity = Continuity::default();
+    let mut throttle = wagon_ros::faults::Throttle::default();
     let poll = Duration::from_millis(args.polling_interval.max(1));
     let started = Instant::now();
     let deadline = args
@@ -356,6 +451,7 @@ pub fn run(args: &RecordArgs, ros_args: &RosArgs) -> Result<RecordSummary, Box<d
                         }
                     };
                     let id = writer.add_topic(topic_spec(&topic))?;
+                    names.insert(id, topic.name.clone());
                     let reading = subscription.clone();
                     let tx = tx.clone();
                     let name = topic.name.clone();
@@ -403,12 +499,10 @@ pub fn run(args: &RecordArgs, ros_args: &RosArgs) -> Result<RecordSummary, Box<d
                 _ = shutdown.as_mut() => break StopReason::Signal,
                 m = rx.recv().fuse() => {
                     if let Ok((id, m)) = m {
-                        let (log_time, publish_time) = message_times(&m);
-                        writer.write(id, log_time, publish_time, &m.data)?;
+                        keep(&mut writer, &mut continuity, &mut throttle, &names, id, &m)?;
                         // Whatever else is queued, without going round the loop.
                         while let Ok((id, m)) = rx.try_recv() {
-                            let (log_time, publish_time) = message_times(&m);
-                            writer.write(id, log_time, publish_time, &m.data)?;
+                            keep(&mut writer, &mut continuity, &mut throttle, &names, id, &m)?;
                         }
                     }
                 }
@@ -422,13 +516,11 @@ pub fn run(args: &RecordArgs, ros_args: &RosArgs) -> Result<RecordSummary, Box<d
             }
         }
         while let Ok((id, m)) = rx.try_recv() {
-            let (log_time, publish_time) = message_times(&m);
-            writer.write(id, log_time, publish_time, &m.data)?;
+            keep(&mut writer, &mut continuity, &mut throttle, &names, id, &m)?;
         }
         for (id, r) in recorded.values() {
             while let Some(m) = r.subscription.take()? {
-                let (log_time, publish_time) = message_times(&m);
-                writer.write(*id, log_time, publish_time, &m.data)?;
+                keep(&mut writer, &mut continuity, &mut throttle, &names, *id, &m)?;
             }
         }
         Ok(stopped_by)
@@ -452,6 +544,14 @@ pub fn run(args: &RecordArgs, ros_args: &RosArgs) -> Result<RecordSummary, Box<d
     for t in &never_seen {
         log::warn!("{t}: no publisher was seen; not recorded");
     }
+    let lost: BTreeMap<String, u64> = recorded
+        .iter()
+        .map(|(name, (id, _))| (name.clone(), continuity.lost(*id)))
+        .filter(|(_, n)| *n > 0)
+        .collect();
+    for (t, n) in &lost {
+        log::warn!("{t}: {n} messages were published but never reached the recorder");
+    }
     drop(recorded);
     let metadata = writer.finish()?;
     Ok(RecordSummary {
@@ -459,12 +559,37 @@ pub fn run(args: &RecordArgs, ros_args: &RosArgs) -> Result<RecordSummary, Box<d
         metadata,
         stopped_by,
         never_seen,
+        lost,
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn continuity_counts_the_numbers_each_writer_skipped() {
+        let (a, b) = (TopicId::for_test(0), TopicId::for_test(1));
+        let (w1, w2) = ([1; 16], [2; 16]);
+        let mut c = Continuity::default();
+        // Joined late: the first number seen is not a loss.
+        assert_eq!(c.see(a, w1, 41), 0);
+        assert_eq!(c.see(a, w1, 42), 0);
+        assert_eq!(c.see(a, w1, 50), 7);
+        assert_eq!(c.lost(a), 7);
+        // Another writer on the same topic has numbers of its own.
+        assert_eq!(c.see(a, w2, 1), 0);
+        assert_eq!(c.see(a, w2, 3), 1);
+        assert_eq!(c.lost(a), 8);
+        // A repeat is not a loss; a late (repaired) sample is no longer one.
+        assert_eq!(c.see(a, w1, 50), 0);
+        assert_eq!(c.see(a, w1, 45), 0);
+        assert_eq!(c.lost(a), 7);
+        assert_eq!(c.see(a, w1, 51), 0);
+        assert_eq!(c.lost(a), 7);
+        assert_eq!(c.see(b, w1, 1), 0);
+        assert_eq!(c.lost(b), 0);
+    }
 
     #[test]
     fn selection() {

@@ -189,6 +189,13 @@ impl TopicSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct TopicId(usize);
 
+#[cfg(test)]
+impl TopicId {
+    pub(crate) fn for_test(index: usize) -> TopicId {
+        TopicId(index)
+    }
+}
+
 struct WriterTopic {
     spec: TopicSpec,
     channel_id: u16,

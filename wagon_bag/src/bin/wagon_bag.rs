@@ -88,6 +88,9 @@ fn main() -> ExitCode {
                     StopReason::MaxDuration => " (--max-duration reached)",
                 }
             );
+            for (topic, n) in &s.lost {
+                println!("lost {n} messages on {topic}: published, never received");
+            }
         }),
         Command::Play(args) => wagon_bag::play::run(&args, &ros_args).map(|s| {
             println!(
