@@ -12,8 +12,10 @@
 //! * Each topic is read by a [`RawSubscription`] (the bytes as they arrived) with the QoS its
 //!   publishers offer ([`adapt_request_to_offers`]: reliable unless one offers best effort,
 //!   transient local only if all do) and a deep history (`--reader-depth`, default
-//!   [`DEFAULT_READER_DEPTH`]): publishers do not wait for the recorder, and a reader that falls
-//!   behind by more than its depth silently loses the oldest samples. A task per topic takes
+//!   [`DEFAULT_READER_DEPTH`]): keep-last publishers do not wait for the recorder, and a reader
+//!   that falls behind by more than its depth, or more than a publisher keeps for it, loses the
+//!   oldest samples; [`Continuity`] finds them from the publishers' sequence numbers, and they are
+//!   reported (a warning, and `lost N messages on TOPIC` at the end). A task per topic takes
 //!   each sample as it arrives and queues it (unbounded) for the bag writer, so the depth only
 //!   has to cover the time the recorder's thread is held up (a slow disk write, the machine
 //!   being busy): 100 000 samples is 100 s of a 1 kHz topic. The depth also bounds memory:
