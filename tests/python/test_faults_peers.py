@@ -269,9 +269,9 @@ def test_a_long_stalled_recorder_holds_up_nothing_and_counts_what_it_lost(peer, 
 def test_a_recorder_stalled_in_a_realtime_run_resumes_without_a_gap_and_the_plant_keeps_time(peer, tmp_path):
     """Realtime (1 kHz): the recorder stopped for 1.5 s (1500 samples a topic, within what each
     publisher keeps for it) and continued: the plant keeps real time, and the recorder records on
-    from where it stopped, with no step missing and none reported lost. (It catches up at a few
-    hundred messages a second per topic above the publishing rate: what the plant published after
-    that, it had not received when the plant exited.)"""
+    from where it stopped, with no step missing and none reported lost. (With vendored RustDDS
+    patch 5 it also catches up before the plant exits; that is not asserted, since on a loaded
+    machine it may still be behind when the plant's writers go.)"""
     duration = 10.0
     scenario = short_paper_scenario(duration=duration)
     recorder = Recorder(tmp_path, peer.domain)
