@@ -35,11 +35,7 @@ def test_lockstep_continues_passive_when_the_controller_dies(peer, tmp_path):
         wait_for(peer, lambda: len(forces) > 200, 60, "no forces", plant)
         pid = next(n for n in others if n.name == "pid_controller")
         pid.proc.kill()
-        killed = time.monotonic()
-        code = None
-        while code is None and time.monotonic() - killed < 120:
-            peer.spin_until(lambda: False, 0.2)
-            code = plant.proc.poll()
+        code = wait_exit(peer, plant.proc, 120)
     finally:
         stop(others + [plant])
     assert code == 0, plant.output()
@@ -143,10 +139,7 @@ def test_any_start_order_seconds_apart_gives_the_same_result(peer, tmp_path, ord
             nodes.append(NodeProcess(name, params[name], tmp_path, peer.domain))
             peer.spin_until(lambda: False, 1.0)
         plant_node = next(n for n in nodes if n.name == "wagon_plant")
-        deadline = time.monotonic() + 60
-        while plant_node.proc.poll() is None and time.monotonic() < deadline:
-            peer.spin_until(lambda: False, 0.2)
-        assert plant_node.proc.poll() == 0, plant_node.output()
+        assert wait_exit(peer, plant_node.proc, 60) == 0, plant_node.output()
         peer.spin_until(lambda: any(stamp_ns(m.header) == 1_000_000_000 for m in states), 5)
     finally:
         stop(nodes)

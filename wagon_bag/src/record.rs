@@ -274,20 +274,18 @@ fn describe(q: &QosProfile) -> &'static str {
     }
 }
 
-/// log time (when DDS received the sample) and publish time (the writer's stamp), ns.
 /// Writes `m` into the bag, noting (and warning of, throttled) samples of its writer that never
 /// arrived.
 fn keep(
     writer: &mut BagWriter,
     continuity: &mut Continuity,
     throttle: &mut wagon_ros::faults::Throttle,
-    names: &std::collections::HashMap<TopicId, String>,
     id: TopicId,
     m: &RawMessage,
 ) -> Result<(), Box<dyn Error>> {
     let skipped = continuity.see(id, m.writer_guid.to_bytes(), m.sequence_number);
     if skipped > 0 {
-        let topic = names.get(&id).map_or("?", String::as_str);
+        let topic = writer.topic_name(id);
         throttle.log(
             log::Level::Warn,
             topic,
@@ -305,6 +303,7 @@ fn keep(
     Ok(())
 }
 
+/// log time (when DDS received the sample) and publish time (the writer's stamp), ns.
 fn message_times(m: &RawMessage) -> (u64, u64) {
     let log = m.dds_received_ns.unwrap_or(m.received_ns).max(0) as u64;
     let publish = m.source_timestamp_ns.map_or(log, |t| t.max(0) as u64);
@@ -392,7 +391,6 @@ pub fn run(args: &RecordArgs, ros_args: &RosArgs) -> Result<RecordSummary, Box<d
     let (tx, rx) = smol::channel::unbounded::<(TopicId, RawMessage)>();
     let mut recorded: BTreeMap<String, (TopicId, Recorded)> = BTreeMap::new();
     let mut refused: BTreeSet<(String, String)> = BTreeSet::new();
-    let mut names: std::collections::HashMap<TopicId, String> = std::collections::HashMap::new();
     let mut continuity = Continuity::default();
     let mut throttle = wagon_ros::faults::Throttle::default();
     let poll = Duration::from_millis(args.polling_interval.max(1));
@@ -453,7 +451,6 @@ pub fn run(args: &RecordArgs, ros_args: &RosArgs) -> Result<RecordSummary, Box<d
                         }
                     };
                     let id = writer.add_topic(topic_spec(&topic))?;
-                    names.insert(id, topic.name.clone());
                     let reading = subscription.clone();
                     let tx = tx.clone();
                     let name = topic.name.clone();
@@ -501,10 +498,10 @@ pub fn run(args: &RecordArgs, ros_args: &RosArgs) -> Result<RecordSummary, Box<d
                 _ = shutdown.as_mut() => break StopReason::Signal,
                 m = rx.recv().fuse() => {
                     if let Ok((id, m)) = m {
-                        keep(&mut writer, &mut continuity, &mut throttle, &names, id, &m)?;
+                        keep(&mut writer, &mut continuity, &mut throttle, id, &m)?;
                         // Whatever else is queued, without going round the loop.
                         while let Ok((id, m)) = rx.try_recv() {
-                            keep(&mut writer, &mut continuity, &mut throttle, &names, id, &m)?;
+                            keep(&mut writer, &mut continuity, &mut throttle, id, &m)?;
                         }
                     }
                 }
@@ -518,11 +515,11 @@ pub fn run(args: &RecordArgs, ros_args: &RosArgs) -> Result<RecordSummary, Box<d
             }
         }
         while let Ok((id, m)) = rx.try_recv() {
-            keep(&mut writer, &mut continuity, &mut throttle, &names, id, &m)?;
+            keep(&mut writer, &mut continuity, &mut throttle, id, &m)?;
         }
         for (id, r) in recorded.values() {
             while let Some(m) = r.subscription.take()? {
-                keep(&mut writer, &mut continuity, &mut throttle, &names, *id, &m)?;
+                keep(&mut writer, &mut continuity, &mut throttle, *id, &m)?;
             }
         }
         Ok(stopped_by)

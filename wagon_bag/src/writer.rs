@@ -402,6 +402,11 @@ impl BagWriter {
         self.by_name.get(name).map(|&i| TopicId(i))
     }
 
+    /// The name of an added topic.
+    pub fn topic_name(&self, topic: TopicId) -> &str {
+        &self.topics[topic.0].spec.name
+    }
+
     /// Writes one message: `log_time` the receive time and `publish_time` the send time (ns since
     /// the epoch, or sim time), `data` the serialized message as received (CDR with its
     /// encapsulation header).
