@@ -17,7 +17,8 @@ that the plant's `wait_for_subscribers` starts the run once this controller list
 
     python rclpy_controller.py --steps N --trace OUT.json [--ready FILE] [--observe]
 
---observe: no control, only the /wagon/state trace (an observer for the Rust loop's check run).
+--observe: no control, only the /wagon/state trace (an observer for the Rust loop's check run),
+with a /wagon/state history deep enough for every step of the run.
 Exits once it has the state of step N (or after --timeout s of wall time). Opens DDS: run it only
 inside a private network namespace (dds_lockstep.sh does).
 """
@@ -41,8 +42,8 @@ DEPTH = 100
 PERIOD_NS = 1_000_000
 
 
-def qos():
-    return QoSProfile(depth=DEPTH, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+def qos(depth=DEPTH):
+    return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 
 
@@ -71,7 +72,10 @@ def main():
             if k == args.steps:
                 done["last"] = True
 
-    node.create_subscription(JointState, "/wagon/state", on_state, qos())
+    # The observer is outside the loop, which does not wait for it: a history of the whole run, so
+    # that a moment of Python falling behind the Rust loop drops no step (keep-last 100 did).
+    state_depth = args.steps + 1 if args.observe else DEPTH
+    node.create_subscription(JointState, "/wagon/state", on_state, qos(state_depth))
 
     if not args.observe:
         pub = node.create_publisher(WrenchStamped, "/actuator/force_command", qos())
