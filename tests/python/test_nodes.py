@@ -39,6 +39,9 @@ def collect(peer, topic, msg_type, into):
     return peer.node.create_subscription(msg_type, topic, lambda m: into.append(m), reliable())
 
 
+DISCOVERY_S = 90
+
+
 def start_all(tmp_path, peer, scenario, plant_extra=None):
     """Track and controller first; the plant once rclpy has discovered their publishers, so that
     rclpy hears every answer from step 0 on (as `wagon run` does with its monitor)."""
@@ -49,9 +52,11 @@ def start_all(tmp_path, peer, scenario, plant_extra=None):
     if pid is not None:
         nodes.append(NodeProcess("pid_controller", pid, tmp_path, peer.domain))
         topics.append("/actuator/force_command")
-    if not peer.spin_until(lambda: all(peer.node.count_publishers(t) > 0 for t in topics), 30):
+    # Discovery normally takes well under a second; on a loaded machine rclpy has missed the
+    # first announcements and needed a later periodic one (30 s was not always enough in CI).
+    if not peer.spin_until(lambda: all(peer.node.count_publishers(t) > 0 for t in topics), DISCOVERY_S):
         stop(nodes)
-        raise AssertionError(f"rclpy did not discover the publishers of {topics} in 30 s\n"
+        raise AssertionError(f"rclpy did not discover the publishers of {topics} in {DISCOVERY_S} s\n"
                              + "\n".join(n.output()[-1500:] for n in nodes))
     peer.spin_until(lambda: False, 0.3)
     plant_node = NodeProcess("wagon_plant", plant, tmp_path, peer.domain)
