@@ -52,8 +52,8 @@ def start_all(tmp_path, peer, scenario, plant_extra=None):
     if pid is not None:
         nodes.append(NodeProcess("pid_controller", pid, tmp_path, peer.domain))
         topics.append("/actuator/force_command")
-    # Discovery normally takes well under a second; on a loaded machine rclpy has missed the
-    # first announcements and needed a later periodic one (30 s was not always enough in CI).
+    # Discovery normally takes well under a second; on a loaded machine 30 s was not always
+    # enough in CI (the cause was not found).
     if not peer.spin_until(lambda: all(peer.node.count_publishers(t) > 0 for t in topics), DISCOVERY_S):
         stop(nodes)
         raise AssertionError(f"rclpy did not discover the publishers of {topics} in {DISCOVERY_S} s\n"
