@@ -410,7 +410,9 @@ async fn control(
     let mut throttle = Throttle::default();
     let mut first = true;
     loop {
-        let input = futures::select! {
+        // The accelerometer first: the plant waits for its answer, and the state of the same
+        // step, which comes right behind it, only matters with feedback = displacement.
+        let input = futures::select_biased! {
             m = samples.select_next_some() => match m {
                 Ok((imu, _)) => Input::Acceleration(imu),
                 Err(e) => Input::ReceiveError(topics::COACH_ACCELEROMETER.name, format!("{e:?}")),

@@ -583,7 +583,10 @@ fn run() -> Result<(), String> {
                 let resend = Duration::from_secs_f64(node.param_f64("resend_interval").unwrap_or(0.5));
                 let asked = Instant::now();
                 let give_up = asked + Duration::from_secs_f64(timeout_s);
-                let mut next_resend = Instant::now() + resend;
+                // One timer for the whole wait, re-armed on a resend: async-io wakes its
+                // reactor for every timer it registers, and a new one per received message
+                // cost the loop two wake-ups a step.
+                let mut resend_timer = Timer::at(Instant::now() + resend);
                 while got_rails.is_none() || got_command.is_none() {
                     futures::select_biased! {
                         _ = shutdown.as_mut() => {
@@ -620,7 +623,7 @@ fn run() -> Result<(), String> {
                             Some(Err(err)) => faults.refuse(topics::ACTUATOR_FORCE_COMMAND.name, Reason::ReceiveError, format!("{err:?}")),
                             None => return Err(format!("{} subscription ended", topics::ACTUATOR_FORCE_COMMAND.name)),
                         },
-                        _ = FutureExt::fuse(Timer::at(next_resend)) => {
+                        _ = FutureExt::fuse(&mut resend_timer) => {
                             if Instant::now() >= give_up && continue_on_loss {
                                 if got_rails.is_none() {
                                     peers.rails.lose(k, stamp_ns, timeout_s);
@@ -649,7 +652,7 @@ fn run() -> Result<(), String> {
                             outputs.publish(&plant, stamp).await?;
                             rail_gate.offer(stamp_ns);
                             command_gate.offer(stamp_ns);
-                            next_resend = Instant::now() + resend;
+                            resend_timer.set_at(Instant::now() + resend);
                         }
                     }
                 }
@@ -663,6 +666,7 @@ fn run() -> Result<(), String> {
             } else {
                 let rate = node.param_f64("rate").unwrap_or(1.0);
                 let due = started + Duration::from_secs_f64(seconds(clock.stamp_ns(k + 1)) / rate);
+                let mut due_timer = Timer::at(due);
                 loop {
                     futures::select_biased! {
                         _ = shutdown.as_mut() => {
@@ -687,7 +691,7 @@ fn run() -> Result<(), String> {
                                 Err(err) => faults.wire(topics::ACTUATOR_FORCE_COMMAND.name, &err),
                             }
                         },
-                        _ = FutureExt::fuse(Timer::at(due)) => break,
+                        _ = FutureExt::fuse(&mut due_timer) => break,
                     }
                 }
                 let peer_timeout = node.param_f64("peer_timeout").unwrap_or(10.0);
