@@ -153,7 +153,7 @@ def test_plant_refuses_bad_rails_and_commands(tmp_path):
     _, plant, pid = node_params(scenario)
     controller = NodeProcess("pid_controller", pid, tmp_path, domain)
     try:
-        assert peer.spin_until(lambda: peer.node.count_publishers("/actuator/force_command") > 1, 60)
+        peer.wait_for_publishers({"/actuator/force_command": 2}, 60, [controller])
         proc = NodeProcess("wagon_plant", dict(plant, wait_for_subscribers=2), tmp_path, domain)
         try:
             assert peer.spin_until(lambda: proc.proc.poll() is not None, 120), proc.output()
@@ -275,8 +275,7 @@ def test_track_and_controller_refuse_bad_clock_samples_and_states(tmp_path):
         w["total"] = sum(w.values())
     logs = {}
     try:
-        topics = ["/track/irregularity", "/actuator/force_command"]
-        assert peer.spin_until(lambda: all(peer.node.count_publishers(t) > 0 for t in topics), 60)
+        peer.wait_for_publishers({"/track/irregularity": 1, "/actuator/force_command": 1}, 60, others)
         proc = NodeProcess("wagon_plant", dict(plant, wait_for_subscribers=2), tmp_path, domain)
         try:
             assert peer.spin_until(lambda: proc.proc.poll() is not None, 120), proc.output()

@@ -54,10 +54,11 @@ def start_all(tmp_path, peer, scenario, plant_extra=None):
         topics.append("/actuator/force_command")
     # Discovery normally takes well under a second; on a loaded machine 30 s was not always
     # enough in CI (the cause was not found).
-    if not peer.spin_until(lambda: all(peer.node.count_publishers(t) > 0 for t in topics), DISCOVERY_S):
+    try:
+        peer.wait_for_publishers({t: 1 for t in topics}, DISCOVERY_S, nodes)
+    except AssertionError:
         stop(nodes)
-        raise AssertionError(f"rclpy did not discover the publishers of {topics} in {DISCOVERY_S} s\n"
-                             + "\n".join(n.output()[-1500:] for n in nodes))
+        raise
     peer.spin_until(lambda: False, 0.3)
     plant_node = NodeProcess("wagon_plant", plant, tmp_path, peer.domain)
     return plant_node, nodes

@@ -141,6 +141,22 @@ class Rclpy:
             self.executor.spin_once(timeout_sec=0.02)
         return done()
 
+    def wait_for_publishers(self, wanted, timeout, nodes=()):
+        """Spins until rclpy's graph has at least `wanted[topic]` publishers of every topic.
+
+        On time-out the error says what rclpy did see (nodes, topics, counts) and ends with the
+        nodes' logs, so that a discovery failure in CI can be told apart: nothing of the nodes
+        (participant discovery) or some of their endpoints (endpoint discovery)."""
+        counts = lambda: {t: self.node.count_publishers(t) for t in wanted}
+        if self.spin_until(lambda: all(n >= wanted[t] for t, n in counts().items()), timeout):
+            return
+        seen_nodes = sorted(ns.rstrip("/") + "/" + n for n, ns in self.node.get_node_names_and_namespaces())
+        seen_topics = sorted(name for name, _ in self.node.get_topic_names_and_types())
+        raise AssertionError(
+            f"rclpy did not discover the publishers wanted ({wanted}) in {timeout} s: "
+            f"publishers {counts()}; rclpy sees nodes {seen_nodes} and topics {seen_topics}\n"
+            + "\n".join(f"--- {n.name}:\n{n.output()[-1500:]}" for n in nodes))
+
     def close(self):
         self.executor.shutdown()
         self.node.destroy_node()
