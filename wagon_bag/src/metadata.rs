@@ -346,8 +346,39 @@ pub(crate) fn scalar(s: &str) -> String {
     if plain {
         s.to_string()
     } else {
-        serde_json::to_string(s).expect("a string always serializes")
+        double_quoted(s)
     }
+}
+
+/// `s` as a YAML double-quoted scalar. Everything YAML 1.1 does not allow in a document as it is
+/// (C0 and C1 controls, DEL, the byte-order mark, U+FFFE/U+FFFF) or reads as a line break
+/// (NEL, U+2028, U+2029) is escaped, so that any name a damaged or foreign bag holds (a topic
+/// name with a DEL byte, say) reads back as the same string. JSON's escaping, used here before,
+/// leaves DEL and the C1 controls raw, and a YAML reader then refuses the whole file.
+fn double_quoted(s: &str) -> String {
+    use std::fmt::Write;
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            '\t' => out.push_str("\\t"),
+            '\r' => out.push_str("\\r"),
+            ' '..='~' => out.push(c),
+            '\u{a0}'..='\u{d7ff}' | '\u{e000}'..='\u{fffd}' | '\u{10000}'..
+                if !matches!(c, '\u{2028}' | '\u{2029}' | '\u{feff}') =>
+            {
+                out.push(c)
+            }
+            c if (c as u32) <= 0xff => write!(out, "\\x{:02X}", c as u32).expect("to a String"),
+            c if (c as u32) <= 0xffff => write!(out, "\\u{:04X}", c as u32).expect("to a String"),
+            c => write!(out, "\\U{:08X}", c as u32).expect("to a String"),
+        }
+    }
+    out.push('"');
+    out
 }
 
 #[cfg(test)]
@@ -416,6 +447,36 @@ mod tests {
         assert_eq!(scalar("12"), "\"12\"");
         assert_eq!(scalar("a: b"), "\"a: b\"");
         assert_eq!(scalar("RIHS01_ab12"), "RIHS01_ab12");
+        assert_eq!(scalar("/a\u{7f}b"), "\"/a\\x7Fb\"");
+        assert_eq!(scalar("say \"hi\"\\"), "\"say \\\"hi\\\"\\\\\"");
+    }
+
+    /// Every character, in every position of a string, reads back as itself: a recovered bag's
+    /// metadata.yaml must open whatever bytes its topic names hold.
+    #[test]
+    fn every_character_reads_back() {
+        let all: Vec<char> = (0..=0x10ffffu32).filter_map(char::from_u32).collect();
+        for chunk in all.chunks(509) {
+            let s: String = chunk.iter().collect();
+            let text = format!("name: {}\n", scalar(&s));
+            let v: Value =
+                serde_yaml::from_str(&text).unwrap_or_else(|e| panic!("{:?}: {e}", &chunk[..4]));
+            assert_eq!(v["name"].as_str(), Some(s.as_str()), "{:?}", &chunk[..4]);
+        }
+        for s in [
+            "\u{7f}",
+            "a\u{85}",
+            "\u{feff}x",
+            "\u{2028}",
+            "\u{0}",
+            "-",
+            "",
+            " x ",
+            "#c",
+        ] {
+            let v: Value = serde_yaml::from_str(&format!("name: {}", scalar(s))).unwrap();
+            assert_eq!(v["name"].as_str(), Some(s), "{s:?}");
+        }
     }
 
     #[test]
