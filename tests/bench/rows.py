@@ -57,7 +57,9 @@ def check_dds(rust_path, rclpy_paths):
     print(f"rust_final_x_m {rust[-1]!r}")
     for f in finals:
         print(f"rclpy_final_x_m {f!r}")
-    print(f"rclpy_rclpy_controller_rss_mb {max(rss):.1f}")
+    # The rclpy controller's peak RSS, the largest of all rclpy loops (sleeping and busy plant).
+    for ctl in ("rclpy", "rclpy_busy"):
+        print(f"{ctl}_rclpy_controller_rss_mb {max(rss):.1f}")
 
 
 def build_note(keys):
@@ -70,9 +72,12 @@ def dds(keys):
     reps = int(num(keys, "reps"))
     seconds = num(keys, "seconds")
     rows = []
-    for ctl, rid, name in (
-        ("rust", "dds_rust", "Rust: wagon_plant + track_input + pid_controller, three processes"),
-        ("rclpy", "dds_rclpy", "rclpy controller (rclpy_controller.py) + Rust plant and track"),
+    busy = f"plant busy_wait {num(keys, 'busy_wait_s'):g} s"
+    for ctl, rid, name, ratio_to in (
+        ("rust", "dds_rust", "Rust: wagon_plant + track_input + pid_controller, three processes", None),
+        ("rclpy", "dds_rclpy", "rclpy controller (rclpy_controller.py) + Rust plant and track", "dds_rust"),
+        ("rust_busy", "dds_rust_busy", f"Rust, three processes, {busy}", None),
+        ("rclpy_busy", "dds_rclpy_busy", f"rclpy controller + Rust plant and track, {busy}", "dds_rust_busy"),
     ):
         p = {q: num(keys, f"{ctl}_{q}_us") for q in ("p50", "p90", "p99", "max")}
         labels = {"wagon_plant": "plant", "track_input": "track", "pid_controller": "controller",
@@ -80,12 +85,14 @@ def dds(keys):
         rss = ", ".join(f"{label} {num(keys, f'{ctl}_{n}_rss_mb', max):.0f}" for n, label in labels.items()
                         if f"{ctl}_{n}_rss_mb" in keys)
         row = dict(section="dds", id=rid, name=name + tag, build=keys.get("build", ["release"])[0], reps=reps, median_s=num(keys, f"{ctl}_wall_s"),
-                   median_cpu_s=None, ratio_to=None if ctl == "rust" else "dds_rust",
+                   median_cpu_s=None, ratio_to=ratio_to,
                    steps_per_s=num(keys, f"{ctl}_steps_per_s"),
                    figure=f"{num(keys, f'{ctl}_steps_per_s'):,.0f} steps/s",
+                   startup_s=num(keys, f"{ctl}_startup_s"),
                    note=(f"round trip µs p50 {p['p50']:.0f}, p90 {p['p90']:.0f}, p99 {p['p99']:.0f}, max {p['max']:.0f}; "
+                         f"start-up {num(keys, f'{ctl}_startup_s'):.2f} s, not counted; "
                          f"peak RSS MB {rss}"))
-        if ctl == "rclpy":
+        if ctl.startswith("rclpy"):
             row.update(max_abs_diff_m=num(keys, "dds_max_abs_diff_m", max), tolerance_m=num(keys, "dds_tolerance_m"),
                        agrees=bool(num(keys, "dds_agrees", min)) and num(keys, "dds_missing_steps") == 0,
                        note=row["note"] + f"; final coach x1 {num(keys, 'rclpy_final_x_m', max):.6g} m "
@@ -97,7 +104,7 @@ def dds(keys):
     except Exception:
         versions = {}
     versions["dds sim time"] = f"{seconds:g} s"
-    return {"rows": rows, "versions": versions}, rows[1]["agrees"]
+    return {"rows": rows, "versions": versions}, all(r["agrees"] for r in rows if "agrees" in r)
 
 
 def recorder(keys):

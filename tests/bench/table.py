@@ -125,14 +125,17 @@ def main(paths):
     for r in (rust, by_id.get("rec_unpaced")):
         if r and r.get("build", "release") != "release":
             caveat[r["section"]] = f" [{r['build']} build: not a performance figure]"
-    if rust:
-        rate = rust["steps_per_s"]
-        print(f"  DDS lockstep >= 5,000 steps/s: {rate:,.0f} ({'met' if rate >= 5000 else 'NOT met'})"
-              + caveat.get("dds", ""))
-    if rust and rcl:
-        x = rust["steps_per_s"] / rcl["steps_per_s"]
-        print(f"  DDS lockstep >= 3x the rclpy-controller loop: {x:.2f}x ({'met' if x >= 3 else 'NOT met'})"
-              + caveat.get("dds", ""))
+    rust_busy, rcl_busy = by_id.get("dds_rust_busy"), by_id.get("dds_rclpy_busy")
+    for r, how in ((rust, "plant sleeping while it waits (the default)"), (rust_busy, "plant busy-waiting")):
+        if r:
+            rate = r["steps_per_s"]
+            print(f"  DDS lockstep >= 5,000 steps/s, {how}: {rate:,.0f} ({'met' if rate >= 5000 else 'NOT met'})"
+                  + caveat.get("dds", ""))
+    for r, c, how in ((rust, rcl, "both plants sleeping"), (rust_busy, rcl_busy, "both plants busy-waiting")):
+        if r and c:
+            x = r["steps_per_s"] / c["steps_per_s"]
+            print(f"  DDS lockstep >= 3x the rclpy-controller loop, {how}: {x:.2f}x ({'met' if x >= 3 else 'NOT met'})"
+                  + caveat.get("dds", ""))
     rec, paced = by_id.get("rec_unpaced"), by_id.get("rec_paced")
     if rec:
         lossless = rec["no_loss"] and (paced is None or paced["no_loss"])

@@ -6,7 +6,8 @@
 //! both answers are in it re-publishes step k every `resend_interval`, so a peer that joined late
 //! still gets it; after `peer_timeout` it stops with an error naming the silent node and topic, or
 //! with `on_peer_loss = continue` goes on without it (passive, or on a flat track) until it answers
-//! again.
+//! again. With `busy_wait` > 0 it polls for the answers for up to that long each step instead of
+//! sleeping until they come: one core busy, a shorter round trip where waking is slow.
 //! Realtime: the node paces against the wall clock (× `rate`) and uses the latest inputs it has.
 
 use std::process::ExitCode;
@@ -106,6 +107,12 @@ fn declarations() -> Vec<ParamDecl> {
             "lockstep: re-publish an unanswered step after this long, s",
         )
         .allow(Allowed::positive()),
+        ParamDecl::new(
+            "busy_wait",
+            0.0,
+            "lockstep: poll for the peers' answers for up to this long each step before sleeping until they come, s (0 = sleep at once; keeps a core busy, and is faster where waking a sleeping core is slow, as in VMs)",
+        )
+        .allow(Allowed::non_negative()),
         ParamDecl::new(
             "comfort_window",
             ride_comfort::DEFAULT_COMFORT_WINDOW_S,
@@ -525,6 +532,12 @@ fn run() -> Result<(), String> {
             Timer::after(SUBSCRIBER_SETTLE).await;
         }
 
+        // Realtime paces from step 0, not from the start-up (discovery, `wait_for_subscribers`).
+        let stepping_from = Instant::now();
+        // The steps per second count from the moment step 0 has its inputs: what comes before
+        // (discovery of the peers, `wait_for_subscribers`, the first answer) is start-up, a fixed
+        // cost that is reported apart and would otherwise lower the rate of a short run.
+        let mut running_from: Option<Instant> = None;
         let duration = node.param_f64("duration").unwrap_or(20.0);
         let last_step = (duration > 0.0).then(|| clock.steps_for(duration));
         let mut latest_rails = [0.0; 4];
@@ -587,7 +600,17 @@ fn run() -> Result<(), String> {
                 // reactor for every timer it registers, and a new one per received message
                 // cost the loop two wake-ups a step.
                 let mut resend_timer = Timer::at(Instant::now() + resend);
+                let busy_until = asked + Duration::from_secs_f64(node.param_f64("busy_wait").unwrap_or(0.0));
                 while got_rails.is_none() || got_command.is_none() {
+                    // Busy waiting: the select is polled again at once, until the answers are
+                    // in or the time is up. A sleeping thread costs a wake-up per message,
+                    // which on a VM that halts idle cores is most of the round trip.
+                    let mut poll_again = if Instant::now() < busy_until {
+                        futures::future::Either::Left(smol::future::yield_now())
+                    } else {
+                        futures::future::Either::Right(futures::future::pending())
+                    }
+                    .fuse();
                     futures::select_biased! {
                         _ = shutdown.as_mut() => {
                             log::info!("interrupted at t = {} s", seconds(stamp_ns));
@@ -654,6 +677,7 @@ fn run() -> Result<(), String> {
                             command_gate.offer(stamp_ns);
                             resend_timer.set_at(Instant::now() + resend);
                         }
+                        _ = poll_again => {}
                     }
                 }
                 if k > 0 {
@@ -665,7 +689,7 @@ fn run() -> Result<(), String> {
                 }
             } else {
                 let rate = node.param_f64("rate").unwrap_or(1.0);
-                let due = started + Duration::from_secs_f64(seconds(clock.stamp_ns(k + 1)) / rate);
+                let due = stepping_from + Duration::from_secs_f64(seconds(clock.stamp_ns(k + 1)) / rate);
                 let mut due_timer = Timer::at(due);
                 loop {
                     futures::select_biased! {
@@ -725,16 +749,19 @@ fn run() -> Result<(), String> {
                     force_command: latest_command,
                 }
             };
+            running_from.get_or_insert_with(Instant::now);
             plant
                 .advance(&inputs, clock.substeps())
                 .map_err(|e| format!("step {k}: {e}"))?;
             k += 1;
         }
-        let wall = started.elapsed().as_secs_f64();
+        let running_from = running_from.unwrap_or_else(Instant::now);
+        let running = running_from.elapsed().as_secs_f64();
         log::info!(
-            "finished {} s of sim time in {wall:.2} s of wall time ({k} steps, {:.0} steps/s)",
+            "finished {} s of sim time in {running:.2} s of wall time ({k} steps, {:.0} steps/s), after a start-up of {:.2} s (discovery and the inputs of step 0)",
             seconds(clock.stamp_ns(k)),
-            k as f64 / wall,
+            k as f64 / running,
+            (running_from - started).as_secs_f64(),
         );
         if !round_trips.is_empty() {
             let at = |q: f64| round_trips.quantile_us(q);
