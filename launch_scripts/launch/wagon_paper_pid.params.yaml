@@ -31,6 +31,7 @@
     duration: 20.0
     stepping: lockstep
     wait_for_subscribers: 0
+    busy_wait: 0.0
 /pid_controller:
   ros__parameters:
     kp: 269.4

@@ -68,6 +68,11 @@ enum Command {
         /// Draw the paper's figures as PNG files into this directory.
         #[arg(long, value_name = "DIR")]
         plot: Option<PathBuf>,
+        /// The plant polls for the nodes' answers for up to this long each step instead of
+        /// sleeping until they come (its `busy_wait` parameter): faster where waking a core is
+        /// slow, as in VMs, at the price of a busy core.
+        #[arg(long, value_name = "SECONDS", default_value_t = 0.0, value_parser = non_negative_seconds, allow_hyphen_values = true)]
+        busy_wait: f64,
     },
     /// Print the rcl params file (`--ros-args --params-file`) that `wagon run` gives the nodes
     /// for one run of a scenario, e.g. for `ros2 launch launch_scripts/launch/wagon.launch.py`.
@@ -77,6 +82,9 @@ enum Command {
         /// The run's name (default: the last run of the scenario).
         #[arg(long)]
         run: Option<String>,
+        /// The plant's `busy_wait`, s, as `wagon run --busy-wait` gives it.
+        #[arg(long, value_name = "SECONDS", default_value_t = 0.0, value_parser = non_negative_seconds, allow_hyphen_values = true)]
+        busy_wait: f64,
     },
     /// Ziegler–Nichols: find Ku and Tu of the coach-displacement loop and print the rules' gains.
     Tune {
@@ -109,6 +117,13 @@ fn parse_coupling(s: &str) -> std::result::Result<Coupling, String> {
         .ok_or_else(|| format!("unknown coupling `{s}`; expected passive, physical or paper"))
 }
 
+fn non_negative_seconds(s: &str) -> std::result::Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("`{s}` is not a time in seconds (a number >= 0)")),
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -133,8 +148,23 @@ fn main() -> ExitCode {
             json,
             trace_csv,
             plot,
-        } => cmd_run(&scenario, out, !no_record, json, trace_csv, plot.as_deref()),
-        Command::Params { scenario, run } => cmd_params(&scenario, run.as_deref()),
+            busy_wait,
+        } => cmd_run(
+            &scenario,
+            out,
+            RunOptions {
+                record: !no_record,
+                trace_csv,
+                busy_wait,
+            },
+            json,
+            plot.as_deref(),
+        ),
+        Command::Params {
+            scenario,
+            run,
+            busy_wait,
+        } => cmd_params(&scenario, run.as_deref(), busy_wait),
         Command::Tune {
             scenario,
             coupling,
@@ -158,7 +188,7 @@ fn main() -> ExitCode {
 
 type Result<T> = std::result::Result<T, Box<dyn std::error::Error>>;
 
-fn cmd_params(name: &str, run: Option<&str>) -> Result<()> {
+fn cmd_params(name: &str, run: Option<&str>, busy_wait: f64) -> Result<()> {
     let scenario = Scenario::load(name)?;
     let chosen = match run {
         Some(r) => scenario.runs.iter().find(|x| x.name == r).ok_or_else(|| {
@@ -171,7 +201,7 @@ fn cmd_params(name: &str, run: Option<&str>) -> Result<()> {
         })?,
         None => scenario.runs.last().ok_or("the scenario has no runs")?,
     };
-    print!("{}", params_file(&scenario, chosen, 0)?);
+    print!("{}", params_file(&scenario, chosen, 0, busy_wait)?);
     Ok(())
 }
 
@@ -212,9 +242,8 @@ fn cmd_simulate(
 fn cmd_run(
     name: &str,
     out: Option<PathBuf>,
-    record: bool,
+    options: RunOptions,
     json: bool,
-    trace_csv: Option<PathBuf>,
     plot: Option<&Path>,
 ) -> Result<()> {
     let scenario = Scenario::load(name)?;
@@ -224,7 +253,7 @@ fn cmd_run(
             .map_or(0, |d| d.as_secs());
         PathBuf::from("runs").join(format!("{}-{now}", scenario.name))
     });
-    let options = RunOptions { record, trace_csv };
+    let record = options.record;
     let runs = run_scenario(&scenario, &out, &options, &Progress::for_stderr())?;
     let figures: Vec<RunFigures> = runs
         .iter()

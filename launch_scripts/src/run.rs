@@ -112,11 +112,13 @@ fn section(entries: Vec<(&str, Value)>) -> Value {
     Value::Mapping(node)
 }
 
-/// The parameters of each node for one run, as an rcl params file.
+/// The parameters of each node for one run, as an rcl params file: the plant waits for
+/// `extra_subscribers` subscribers of `/wagon/state` and busy-waits up to `busy_wait` s a step.
 pub fn params_file(
     scenario: &Scenario,
     run: &RunConfig,
     extra_subscribers: i64,
+    busy_wait: f64,
 ) -> Result<String, RunError> {
     let unsupported = |reason: String| RunError::Unsupported {
         run: run.name.clone(),
@@ -183,6 +185,7 @@ pub fn params_file(
         ("duration", double(scenario.duration)),
         ("stepping", Value::from("lockstep")),
         ("wait_for_subscribers", Value::from(extra_subscribers)),
+        ("busy_wait", double(busy_wait)),
     ]);
 
     let mut file = Mapping::new();
@@ -537,6 +540,8 @@ pub struct RunOptions {
     pub record: bool,
     /// Write each run's samples as CSV into this directory (`<run>.csv`).
     pub trace_csv: Option<PathBuf>,
+    /// The plant's `busy_wait`, s (0: it sleeps while it waits for the answers).
+    pub busy_wait: f64,
 }
 
 /// One run over DDS: its samples as the table and the figures need them, and its bag.
@@ -614,8 +619,11 @@ fn run_one(
     // and any other subscriber there already is (below).
     let subscribers = 1 + i64::from(controlled);
     let params = dir.join("params.yaml");
-    fs::write(&params, params_file(scenario, run, subscribers)?)
-        .map_err(io(format!("cannot write {}", params.display())))?;
+    fs::write(
+        &params,
+        params_file(scenario, run, subscribers, options.busy_wait)?,
+    )
+    .map_err(io(format!("cannot write {}", params.display())))?;
 
     // The topics of the run, each of which has one message per step.
     let mut run_topics = vec![
@@ -743,8 +751,11 @@ fn run_one(
     let present = count();
     *outside = (present - subscribers).max(0);
     if present > subscribers {
-        fs::write(&params, params_file(scenario, run, present)?)
-            .map_err(io(format!("cannot write {}", params.display())))?;
+        fs::write(
+            &params,
+            params_file(scenario, run, present, options.busy_wait)?,
+        )
+        .map_err(io(format!("cannot write {}", params.display())))?;
     }
     let mut plant = NodeProcess::start(topics::node_names::WAGON_PLANT, &params, &dir)?;
 

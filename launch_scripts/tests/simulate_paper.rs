@@ -242,3 +242,31 @@ fn the_launch_files_params_are_what_wagon_run_gives_the_nodes() {
     assert!(!err.status.success());
     assert!(String::from_utf8_lossy(&err.stderr).contains("passive, pid"));
 }
+
+#[test]
+fn busy_wait_reaches_the_plant_and_a_bad_one_is_refused() {
+    let params = |value: &str| {
+        Command::new(env!("CARGO_BIN_EXE_wagon"))
+            .args(["params", "paper", "--run", "pid", "--busy-wait", value])
+            .output()
+            .unwrap()
+    };
+    let out = params("0.01");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let plant = text.split("/pid_controller:").next().unwrap();
+    assert!(
+        plant.contains("/wagon_plant:") && plant.contains("    busy_wait: 0.01\n"),
+        "{text}"
+    );
+    for bad in ["-1", "nan", "soon"] {
+        let out = params(bad);
+        assert!(!out.status.success(), "--busy-wait {bad} was taken");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--busy-wait") && err.contains(bad), "{err}");
+    }
+}

@@ -55,7 +55,7 @@ grep -q "duration: ${seconds}.0" "$out/params.yaml" || { echo "dds_lockstep.sh: 
 run_loop() {
     local dir=$out/$1
     mkdir -p "$dir"
-    sed "s/^\( *\)wait_for_subscribers: 0/\1wait_for_subscribers: $((1 + $3))\n\1busy_wait: $5/" \
+    sed "s/wait_for_subscribers: 0/wait_for_subscribers: $((1 + $3))/; s/busy_wait: 0.0/busy_wait: $5/" \
         "$out/params.yaml" > "$dir/params.yaml"
     grep -q "busy_wait: $5" "$dir/params.yaml" || { echo "dds_lockstep.sh: cannot set busy_wait" >&2; exit 1; }
     unshare --map-root-user --net sh -c '
