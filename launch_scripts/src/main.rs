@@ -10,6 +10,7 @@ use launch_scripts::simulate::{simulate, RunTrace};
 use pid_controller::ziegler_nichols::TuningRule;
 use ride_comfort::report::{improvements, table, RunFigures};
 use serde_json::json;
+use wagon_bag::record::non_negative_seconds;
 use wagon_plant::{Coupling, ModalAnalysis, BOGIE, COACH};
 
 #[derive(Parser)]
@@ -115,13 +116,6 @@ enum Command {
 fn parse_coupling(s: &str) -> std::result::Result<Coupling, String> {
     Coupling::from_name(s)
         .ok_or_else(|| format!("unknown coupling `{s}`; expected passive, physical or paper"))
-}
-
-fn non_negative_seconds(s: &str) -> std::result::Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
-        _ => Err(format!("`{s}` is not a time in seconds (a number >= 0)")),
-    }
 }
 
 fn main() -> ExitCode {

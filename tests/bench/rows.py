@@ -9,6 +9,7 @@ A key given several times (one line per repetition) is a list; rows use the medi
 """
 
 import json
+import os
 import statistics
 import sys
 
@@ -37,11 +38,13 @@ def num(keys, name, how=statistics.median):
 
 def check_dds(rust_path, rclpy_paths):
     rust = json.load(open(rust_path))["x_coach"]
-    worst, missing, finals, rss = 0.0, 0, [], []
+    worst, missing, finals, rss = 0.0, 0, [], {"rclpy": [], "rclpy_busy": []}
     for path in rclpy_paths:
         doc = json.load(open(path))
         x = doc["x_coach"]
-        rss.append(doc.get("peak_rss_mib", 0.0))
+        # dds_lockstep.sh: the trace of loop rclpy-N or rclpy-busy-N is in its directory.
+        kind = "rclpy_busy" if os.path.basename(os.path.dirname(path)).startswith("rclpy-busy-") else "rclpy"
+        rss[kind].append(doc.get("peak_rss_mib", 0.0))
         finals.append(x[-1])
         for a, b in zip(rust, x):
             if a is None or b is None:
@@ -57,9 +60,9 @@ def check_dds(rust_path, rclpy_paths):
     print(f"rust_final_x_m {rust[-1]!r}")
     for f in finals:
         print(f"rclpy_final_x_m {f!r}")
-    # The rclpy controller's peak RSS, the largest of all rclpy loops (sleeping and busy plant).
-    for ctl in ("rclpy", "rclpy_busy"):
-        print(f"{ctl}_rclpy_controller_rss_mb {max(rss):.1f}")
+    for ctl, values in rss.items():
+        if values:
+            print(f"{ctl}_rclpy_controller_rss_mb {max(values):.1f}")
 
 
 def build_note(keys):

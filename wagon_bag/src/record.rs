@@ -120,7 +120,8 @@ fn positive_seconds(s: &str) -> Result<f64, String> {
     }
 }
 
-fn non_negative_seconds(s: &str) -> Result<f64, String> {
+/// A command-line value of seconds, 0 or more (clap `value_parser`; `wagon run` uses it too).
+pub fn non_negative_seconds(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
         _ => Err(format!("`{s}` is not a number of seconds >= 0")),
