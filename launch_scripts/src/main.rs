@@ -10,7 +10,7 @@ use launch_scripts::simulate::{simulate, RunTrace};
 use pid_controller::ziegler_nichols::TuningRule;
 use ride_comfort::report::{improvements, table, RunFigures};
 use serde_json::json;
-use wagon_bag::record::non_negative_seconds;
+use wagon_bag::cli::non_negative;
 use wagon_plant::{Coupling, ModalAnalysis, BOGIE, COACH};
 
 #[derive(Parser)]
@@ -72,7 +72,7 @@ enum Command {
         /// The plant polls for the nodes' answers for up to this long each step instead of
         /// sleeping until they come (its `busy_wait` parameter): faster where waking a core is
         /// slow, as in VMs, at the price of a busy core.
-        #[arg(long, value_name = "SECONDS", default_value_t = 0.0, value_parser = non_negative_seconds, allow_hyphen_values = true)]
+        #[arg(long, value_name = "SECONDS", default_value_t = 0.0, value_parser = non_negative, allow_hyphen_values = true)]
         busy_wait: f64,
     },
     /// Print the rcl params file (`--ros-args --params-file`) that `wagon run` gives the nodes
@@ -84,7 +84,7 @@ enum Command {
         #[arg(long)]
         run: Option<String>,
         /// The plant's `busy_wait`, s, as `wagon run --busy-wait` gives it.
-        #[arg(long, value_name = "SECONDS", default_value_t = 0.0, value_parser = non_negative_seconds, allow_hyphen_values = true)]
+        #[arg(long, value_name = "SECONDS", default_value_t = 0.0, value_parser = non_negative, allow_hyphen_values = true)]
         busy_wait: f64,
     },
     /// Ziegler–Nichols: find Ku and Tu of the coach-displacement loop and print the rules' gains.

@@ -205,7 +205,11 @@ def test_track_and_controller_refuse_bad_clock_samples_and_states(tmp_path):
     (stateless) track, and the plant refuses that answer: off the step grid."""
     domain = new_domain()
     peer = Rclpy(domain)
-    scenario = short_paper_scenario(duration=1.0)
+    # Nothing here holds the plant back: it steps with the Rust nodes while rclpy reads /clock
+    # behind it, and the track's answer to the forged clock is refused only if the plant is still
+    # stepping when it comes. The 1 s run of the other tests left too little room on a loaded
+    # 2-core CI machine (the plant had finished, its count was 0); 4 s leaves 3.8 s of sim time.
+    scenario = short_paper_scenario(duration=4.0)
     expected = simulate_trace(scenario, tmp_path)
     clock_pub = peer.node.create_publisher(Clock, "/clock", reliable(100))
     imu_pub = peer.node.create_publisher(Imu, "/coach/accelerometer", reliable(100))
@@ -237,13 +241,13 @@ def test_track_and_controller_refuse_bad_clock_samples_and_states(tmp_path):
         t = clock.clock.sec * 1_000_000_000 + clock.clock.nanosec
         if t < INJECT_AT_NS or injected:
             return
-        injected.append(t)
+        injected.append((t, proc is not None and proc.proc.poll() is None))
         for sec, nanosec in [(-1, 0), (0, 1_500_000_000)]:
             c = Clock()
             c.clock.sec, c.clock.nanosec = sec, nanosec
             clock_pub.publish(c)
         off_grid = Clock()
-        off_grid.clock.sec, off_grid.clock.nanosec = 0, t % 1_000_000_000 + PERIOD_NS // 2
+        off_grid.clock.sec, off_grid.clock.nanosec = divmod(t + PERIOD_NS // 2, 1_000_000_000)
         clock_pub.publish(off_grid)
         for m in [imu(t, math.nan), imu(t, math.inf), imu(t, 1.0, nanosec=2_000_000_000), imu(PERIOD_NS, 1.0)]:
             imu_pub.publish(m)
@@ -274,6 +278,7 @@ def test_track_and_controller_refuse_bad_clock_samples_and_states(tmp_path):
     for w in want.values():
         w["total"] = sum(w.values())
     logs = {}
+    proc = None
     try:
         peer.wait_for_publishers({"/track/irregularity": 1, "/actuator/force_command": 1}, 60, others)
         proc = NodeProcess("wagon_plant", dict(plant, wait_for_subscribers=2), tmp_path, domain)
@@ -292,6 +297,8 @@ def test_track_and_controller_refuse_bad_clock_samples_and_states(tmp_path):
         peer.close()
 
     assert injected
+    at, plant_running = injected[0]
+    assert plant_running, f"rclpy forged the clocks at t = {at / 1e9} s, after the plant had finished"
     assert_clean_run(states, expected)
     for node, w in want.items():
         assert counts(diags[node]) == w, (node, diags[node], logs[node])

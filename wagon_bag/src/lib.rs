@@ -35,6 +35,7 @@
 //! ```
 
 pub mod analyze;
+pub mod cli;
 pub mod error;
 pub mod info;
 mod mcapfile;

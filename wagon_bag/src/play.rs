@@ -38,6 +38,7 @@ use wagon_ros::ros2_client::qos::{Reliability, WhenFull};
 use wagon_ros::ros2_client::QosProfile;
 use wagon_ros::{context_from_env, topics, RosArgs};
 
+use crate::cli::{non_negative, positive};
 use crate::qos::{Durability, History, Liveliness};
 use crate::reader::{Bag, ReadOptions};
 use crate::Qos;
@@ -79,20 +80,6 @@ pub struct PlayArgs {
     /// (0: do not wait).
     #[arg(long, value_name = "S", default_value_t = 5.0, value_parser = non_negative)]
     pub wait_for_subscribers: f64,
-}
-
-fn positive(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
-        _ => Err(format!("`{s}` is not a positive number")),
-    }
-}
-
-fn non_negative(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
-        _ => Err(format!("`{s}` is not a number >= 0")),
-    }
 }
 
 /// What a playback did.
@@ -483,7 +470,26 @@ mod tests {
 
     #[test]
     fn arguments() {
-        assert!(positive("0").is_err() && positive("2") == Ok(2.0));
-        assert!(non_negative("0") == Ok(0.0) && non_negative("x").is_err());
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            play: PlayArgs,
+        }
+        use clap::Parser;
+        let a = Cli::try_parse_from(["play", "bag", "--rate", "2", "--clock"]).unwrap();
+        assert_eq!((a.play.rate, a.play.clock), (2.0, Some(100.0)));
+        assert_eq!(a.play.wait_for_subscribers, 5.0);
+        for (option, bad) in [
+            ("--rate", "0"),
+            ("--start-offset", "-1"),
+            ("--clock", "nan"),
+        ] {
+            let arg = format!("{option}={bad}");
+            let e = Cli::try_parse_from(["play", "bag", &arg])
+                .err()
+                .unwrap()
+                .to_string();
+            assert!(e.contains(option) && e.contains(&format!("`{bad}`")), "{e}");
+        }
     }
 }

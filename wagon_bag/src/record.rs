@@ -49,6 +49,7 @@ use wagon_ros::ros2_client::qos::{Durability, Reliability};
 use wagon_ros::ros2_client::QosProfile;
 use wagon_ros::{context_from_env, topics, RosArgs};
 
+use crate::cli::{non_negative, positive};
 use crate::metadata::BagMetadata;
 use crate::writer::{
     BagWriter, Compression, TopicId, TopicSpec, WriterOptions, DEFAULT_CHUNK_SIZE,
@@ -86,10 +87,10 @@ pub struct RecordArgs {
     #[arg(long)]
     pub overwrite: bool,
     /// Stop after this many seconds (default: until SIGINT/SIGTERM).
-    #[arg(long, value_name = "S", value_parser = positive_seconds)]
+    #[arg(long, value_name = "S", value_parser = positive)]
     pub max_duration: Option<f64>,
     /// Finish the open chunk once it is this old, so that it reaches the file (0: by size only).
-    #[arg(long, value_name = "S", default_value_t = 1.0, value_parser = non_negative_seconds)]
+    #[arg(long, value_name = "S", default_value_t = 1.0, value_parser = non_negative)]
     pub flush_interval: f64,
     /// Finish a chunk once it holds this many bytes of records.
     #[arg(long, value_name = "BYTES", default_value_t = DEFAULT_CHUNK_SIZE)]
@@ -110,21 +111,6 @@ fn parse_compression(s: &str) -> Result<Compression, String> {
         _ => Err(format!(
             "unknown compression `{s}`; expected none, zstd or lz4"
         )),
-    }
-}
-
-fn positive_seconds(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
-        _ => Err(format!("`{s}` is not a positive number of seconds")),
-    }
-}
-
-/// A command-line value of seconds, 0 or more (clap `value_parser`; `wagon run` uses it too).
-pub fn non_negative_seconds(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
-        _ => Err(format!("`{s}` is not a number of seconds >= 0")),
     }
 }
 
@@ -623,8 +609,6 @@ mod tests {
         assert_eq!(parse_compression("LZ4"), Ok(Compression::Lz4));
         assert_eq!(parse_compression("none"), Ok(Compression::None));
         assert!(parse_compression("gzip").unwrap_err().contains("gzip"));
-        assert!(positive_seconds("0").is_err() && positive_seconds("1.5") == Ok(1.5));
-        assert!(non_negative_seconds("0") == Ok(0.0) && non_negative_seconds("-1").is_err());
         let name = default_bag_name().to_string_lossy().into_owned();
         assert!(name.starts_with("rosbag2_") && name.len() == "rosbag2_2025_01_01-00_00_00".len());
     }

@@ -1,6 +1,6 @@
 //! Record → play → record, with a real rclpy publisher: `wagon_bag record` gets every message
 //! rclpy sent, and `wagon_bag play` republishes them so that a second recording has the same
-//! bytes, in the same order per topic, with the same timing within 1 ms.
+//! bytes, in the same order per topic, with the same timing (between messages) within 1 ms.
 //!
 //! Opens DDS: runs only inside the private network namespace (WAGON_NETNS=1, loopback only);
 //! elsewhere it prints a notice and passes.
@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use dds_support::*;
 use wagon_bag::Bag;
 
-/// Allowed difference between the two recordings' offsets from their first message: for 99 % of
+/// Allowed difference between the two recordings' offsets (see the test): for 99 % of
 /// the player's send times and 90 % of the receive times.
 const TIMING_TOLERANCE_NS: i64 = 1_000_000;
 
@@ -182,18 +182,22 @@ fn record_play_record_round_trip() {
     );
     // Timing: each message's offset from the bag's first message, in the second recording
     // against the first. Two errors are measured: the player's own send time (its source
-    // timestamp, the publish time in the second bag) and the receive time (log time).
+    // timestamp, the publish time in the second bag; the player's first send is its time zero)
+    // and the receive time (log time). Both first receptions carry a latency of their own (a
+    // first reliable sample may wait for a repair, 3.8 ms in one CI run), which would shift every
+    // receive offset alike; so the receive offsets are compared after removing their median
+    // difference, and what is measured is the timing between messages.
     let (t1, t2) = (bag1.start_time() as i64, bag2.start_time() as i64);
     let p2 = m2.values().flatten().map(|m| m.publish_time).min().unwrap() as i64;
     let mut send_err = Vec::new();
-    let mut receive_err = Vec::new();
+    let mut receive_diff = Vec::new();
     for t in topics {
         assert_eq!(m2[t].len(), m1[t].len(), "{t}: message count");
         for (i, (a, b)) in m1[t].iter().zip(&m2[t]).enumerate() {
             assert_eq!(a.data, b.data, "{t} message {i}: bytes");
             let want = a.log_time as i64 - t1;
             send_err.push(((b.publish_time as i64 - p2) - want).abs());
-            receive_err.push(((b.log_time as i64 - t2) - want).abs());
+            receive_diff.push((b.log_time as i64 - t2) - want);
         }
         let q1 = bag1.topic(t).unwrap().qos().unwrap()[0].reliability;
         let q2 = bag2.topic(t).unwrap().qos().unwrap()[0].reliability;
@@ -203,6 +207,15 @@ fn record_play_record_round_trip() {
             bag1.topic(t).unwrap().type_description_hash
         );
     }
+    let receive_shift = {
+        let mut d = receive_diff.clone();
+        d.sort_unstable();
+        d[d.len() / 2]
+    };
+    let mut receive_err: Vec<i64> = receive_diff
+        .iter()
+        .map(|d| (d - receive_shift).abs())
+        .collect();
     let stats = |v: &mut Vec<i64>| {
         v.sort_unstable();
         let q = |p: f64| v[((v.len() - 1) as f64 * p) as usize];
@@ -225,9 +238,10 @@ fn record_play_record_round_trip() {
     eprintln!(
         "replay timing of {n} messages against the first recording (offsets from the first message):\n  \
          sent (player's stamps): {}; {send_within}/{n} within 1 ms\n  \
-         received (log time):    {}; {receive_within}/{n} within 1 ms\n  test took {:.1} s",
+         received (log time):    {}; {receive_within}/{n} within 1 ms (after a common shift of {:.0} µs)\n  test took {:.1} s",
         us(send),
         us(receive),
+        receive_shift as f64 / 1e3,
         started.elapsed().as_secs_f64()
     );
     // The player keeps the recorded timing to well within 1 ms; what it cannot help is a thread
