@@ -6,7 +6,7 @@
 pub fn positive(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
-        _ => Err(format!("`{s}` is not a finite number > 0")),
+        _ => Err(format!("`{s}` is not a finite positive number")),
     }
 }
 
