@@ -163,6 +163,30 @@ def test_read_bag_values_equal_the_rust_csv_export(frames, csv_export, run):
         assert np.abs(command).max() > 0
 
 
+def test_frames_keep_no_decoded_value_alive():
+    """The DataFrames read_bag builds hold numbers, not the decoded messages' Python objects: a
+    one-hour bag's /coach/accelerometer took 8.0 GiB while they were kept, 2.6 GiB since."""
+    from wagon_analysis.bag import FrameBuilder
+
+    n = FrameBuilder.BLOCK
+    b = FrameBuilder()
+    values = [float(f"{k}.5") for k in range(n + 10)]  # new objects, one per row
+    untouched = [float(f"{k}.25") for k in range(n)]
+    for k in range(n + 10):
+        b.add(k, {"header.frame_id": f"coach {k}", "linear_acceleration.z": values[k]})
+    times, blocks = b.snapshot()
+    assert len(b.blocks) == 1 and sum(len(x) for x in blocks) == len(values)
+    # The first block is built: its rows' floats are referenced no more than floats it never saw
+    # (the last 10 rows wait in the builder, which holds them).
+    refs = [sys.getrefcount(v) for v in values[:n]]
+    baseline = [sys.getrefcount(v) for v in untouched[:n]]  # a slice too: the same references
+    held = [k for k in range(n) if refs[k] > baseline[k]]
+    assert held == [], f"{len(held)} of {n} decoded values are still referenced"
+    df = wagon_analysis.bag.frame_from_blocks(times, blocks)
+    assert df["linear_acceleration.z"].tolist() == values
+    assert df["header.frame_id"].iloc[-1] == f"coach {len(values) - 1}"
+
+
 def test_read_bag_reads_a_bare_mcap_file(paper, frames):
     (mcap,) = sorted(paper.pid.glob("*.mcap"))
     bare = read_bag(mcap, topics=["/wagon/state"])
