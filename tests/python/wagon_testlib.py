@@ -11,6 +11,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import yaml
@@ -50,13 +51,21 @@ class NodeProcess:
         params_path.write_text(yaml.safe_dump({f"/{name}": {"ros__parameters": params}}))
         full_env = dict(os.environ, ROS_DOMAIN_ID=str(domain), RUST_LOG="info")
         full_env.update(env or {})
+        self._argv = [*prefix, binary(name), "--ros-args", "--params-file", str(params_path), *extra_args]
+        self._env = full_env
         self.log = open(self.log_path, "w")
-        self.proc = subprocess.Popen(
-            [*prefix, binary(name), "--ros-args", "--params-file", str(params_path), *extra_args],
-            stdout=self.log,
-            stderr=subprocess.STDOUT,
-            env=full_env,
-        )
+        self._start()
+
+    def _start(self):
+        self.proc = subprocess.Popen(self._argv, stdout=self.log, stderr=subprocess.STDOUT, env=self._env)
+
+    def restart(self):
+        """Stops the node and starts it again, a new DDS participant; the log goes on."""
+        self.terminate()
+        self.log = open(self.log_path, "a")
+        self.log.write("--- restarted by the test\n")
+        self.log.flush()
+        self._start()
 
     def wait(self, timeout):
         try:
@@ -148,8 +157,24 @@ class Rclpy:
         nodes' logs, so that a discovery failure in CI can be told apart: nothing of the nodes
         (participant discovery) or some of their endpoints (endpoint discovery)."""
         counts = lambda: {t: self.node.count_publishers(t) for t in wanted}
-        if self.spin_until(lambda: all(n >= wanted[t] for t, n in counts().items()), timeout):
+        found = lambda: all(n >= wanted[t] for t, n in counts().items())
+        # Now and then in CI (one run in several), rclpy saw the Rust nodes (their names, from
+        # ros_discovery_info) but none of their publishers for the whole 90 s; it never happened
+        # in 20 runs of the same test outside CI, and its cause is not found. The nodes given
+        # here were just started and hold no state yet, so after a third of the time they are
+        # started once more, as new participants, with a warning that pytest's summary shows.
+        stalled_after = timeout / 3 if nodes else timeout
+        if self.spin_until(found, stalled_after):
             return
+        if nodes:
+            warnings.warn(
+                f"rclpy had not discovered the publishers wanted ({wanted}) in {stalled_after:.0f} s "
+                f"(publishers {counts()}); restarting {', '.join(n.name for n in nodes)} once"
+            )
+            for n in nodes:
+                n.restart()
+            if self.spin_until(found, timeout - stalled_after):
+                return
         seen_nodes = sorted(ns.rstrip("/") + "/" + n for n, ns in self.node.get_node_names_and_namespaces())
         seen_topics = sorted(name for name, _ in self.node.get_topic_names_and_types())
         raise AssertionError(
