@@ -24,6 +24,16 @@ struct Cli {
     command: Command,
 }
 
+/// The plant's options that `wagon run` and `wagon params` both give it.
+#[derive(clap::Args)]
+struct PlantOptions {
+    /// The plant polls for the nodes' answers for up to this long each step instead of
+    /// sleeping until they come (its `busy_wait` parameter): faster where waking a core is
+    /// slow, as in VMs, at the price of a busy core.
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.0, value_parser = non_negative, allow_hyphen_values = true)]
+    busy_wait: f64,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario in one process (plant, track and controller composed directly, no DDS).
@@ -69,11 +79,8 @@ enum Command {
         /// Draw the paper's figures as PNG files into this directory.
         #[arg(long, value_name = "DIR")]
         plot: Option<PathBuf>,
-        /// The plant polls for the nodes' answers for up to this long each step instead of
-        /// sleeping until they come (its `busy_wait` parameter): faster where waking a core is
-        /// slow, as in VMs, at the price of a busy core.
-        #[arg(long, value_name = "SECONDS", default_value_t = 0.0, value_parser = non_negative, allow_hyphen_values = true)]
-        busy_wait: f64,
+        #[command(flatten)]
+        plant: PlantOptions,
     },
     /// Print the rcl params file (`--ros-args --params-file`) that `wagon run` gives the nodes
     /// for one run of a scenario, e.g. for `ros2 launch launch_scripts/launch/wagon.launch.py`.
@@ -83,9 +90,8 @@ enum Command {
         /// The run's name (default: the last run of the scenario).
         #[arg(long)]
         run: Option<String>,
-        /// The plant's `busy_wait`, s, as `wagon run --busy-wait` gives it.
-        #[arg(long, value_name = "SECONDS", default_value_t = 0.0, value_parser = non_negative, allow_hyphen_values = true)]
-        busy_wait: f64,
+        #[command(flatten)]
+        plant: PlantOptions,
     },
     /// Ziegler–Nichols: find Ku and Tu of the coach-displacement loop and print the rules' gains.
     Tune {
@@ -142,14 +148,14 @@ fn main() -> ExitCode {
             json,
             trace_csv,
             plot,
-            busy_wait,
+            plant,
         } => cmd_run(
             &scenario,
             out,
             RunOptions {
                 record: !no_record,
                 trace_csv,
-                busy_wait,
+                busy_wait: plant.busy_wait,
             },
             json,
             plot.as_deref(),
@@ -157,8 +163,8 @@ fn main() -> ExitCode {
         Command::Params {
             scenario,
             run,
-            busy_wait,
-        } => cmd_params(&scenario, run.as_deref(), busy_wait),
+            plant,
+        } => cmd_params(&scenario, run.as_deref(), plant.busy_wait),
         Command::Tune {
             scenario,
             coupling,
