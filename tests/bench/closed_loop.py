@@ -36,12 +36,11 @@ import statistics
 import sys
 import time
 
+import control
 import numpy as np
 import scipy
 import scipy.integrate
 import scipy.signal
-
-import control
 
 # Coach displacement agreement, m: 1 µm, 2e-5 of the 5 cm peak of the PID run.
 TOLERANCE_M = 1e-6

@@ -26,7 +26,9 @@ import sys
 import time
 
 TOPIC = "/bench/flood"
-CLOCK_MSGDEF = "builtin_interfaces/Time clock\n" + "=" * 80 + "\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"
+CLOCK_MSGDEF = (
+    "builtin_interfaces/Time clock\n" + "=" * 80 + "\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"
+)
 CHUNK_SIZE = 786432  # wagon_bag record --chunk-size default
 CDR_LE = b"\x00\x01\x00\x00"
 
@@ -103,8 +105,9 @@ def cmd_write(args):
 
 def cmd_read_bag(args):
     from wagon_analysis import read_bag
+    from wagon_analysis.names import COACH_ACCELEROMETER
 
-    df = read_bag(args.bag, topics=["/coach/accelerometer"])["/coach/accelerometer"]
+    df = read_bag(args.bag, topics=[COACH_ACCELEROMETER])[COACH_ACCELEROMETER]
     a = df["linear_acceleration.z"]
     peak = float(a.abs().max())
     rms = float((a ** 2).mean() ** 0.5)

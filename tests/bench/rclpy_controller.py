@@ -30,19 +30,20 @@ import sys
 import time
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from geometry_msgs.msg import WrenchStamped
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 
-KP, KI, KD = 269.4, 4397.47, 4.1263
+from wagon_analysis.names import ACTUATOR_FORCE_COMMAND, COACH_ACCELEROMETER, PAPER_GAINS, TOPIC_DEPTH, WAGON_STATE
+
+KP, KI, KD = PAPER_GAINS
 GAIN = 2 * 60e3  # 2·c1, N per unit of PID output (the paper coupling)
 DT = 1e-3
-DEPTH = 100
 PERIOD_NS = 1_000_000
 
 
-def qos(depth=DEPTH):
+def qos(depth=TOPIC_DEPTH):
     return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
 
@@ -74,11 +75,11 @@ def main():
 
     # The observer is outside the loop, which does not wait for it: a history of the whole run, so
     # that a moment of Python falling behind the Rust loop drops no step (keep-last 100 did).
-    state_depth = args.steps + 1 if args.observe else DEPTH
-    node.create_subscription(JointState, "/wagon/state", on_state, qos(state_depth))
+    state_depth = args.steps + 1 if args.observe else TOPIC_DEPTH
+    node.create_subscription(JointState, WAGON_STATE, on_state, qos(state_depth))
 
     if not args.observe:
-        pub = node.create_publisher(WrenchStamped, "/actuator/force_command", qos())
+        pub = node.create_publisher(WrenchStamped, ACTUATOR_FORCE_COMMAND, qos())
         s = {"v": 0.0, "x": 0.0, "a": None, "i": 0.0, "e": None, "last": -1, "u": 0.0}
 
         def command(imu, force):
@@ -108,7 +109,7 @@ def main():
             s["last"] = t
             pub.publish(command(imu, s["u"]))
 
-        node.create_subscription(Imu, "/coach/accelerometer", control, qos())
+        node.create_subscription(Imu, COACH_ACCELEROMETER, control, qos())
 
     if args.ready:
         open(args.ready, "w").close()

@@ -46,7 +46,7 @@ def check_dds(rust_path, rclpy_paths):
         kind = "rclpy_busy" if os.path.basename(os.path.dirname(path)).startswith("rclpy-busy-") else "rclpy"
         rss[kind].append(doc.get("peak_rss_mib", 0.0))
         finals.append(x[-1])
-        for a, b in zip(rust, x):
+        for a, b in zip(rust, x, strict=False):  # the lengths may differ: `ok` below checks them
             if a is None or b is None:
                 missing += 1
             else:
@@ -87,12 +87,13 @@ def dds(keys):
                   "rclpy_controller": "controller"}
         rss = ", ".join(f"{label} {num(keys, f'{ctl}_{n}_rss_mb', max):.0f}" for n, label in labels.items()
                         if f"{ctl}_{n}_rss_mb" in keys)
-        row = dict(section="dds", id=rid, name=name + tag, build=keys.get("build", ["release"])[0], reps=reps, median_s=num(keys, f"{ctl}_wall_s"),
-                   median_cpu_s=None, ratio_to=ratio_to,
+        row = dict(section="dds", id=rid, name=name + tag, build=keys.get("build", ["release"])[0], reps=reps,
+                   median_s=num(keys, f"{ctl}_wall_s"), median_cpu_s=None, ratio_to=ratio_to,
                    steps_per_s=num(keys, f"{ctl}_steps_per_s"),
                    figure=f"{num(keys, f'{ctl}_steps_per_s'):,.0f} steps/s",
                    startup_s=num(keys, f"{ctl}_startup_s"),
-                   note=(f"round trip µs p50 {p['p50']:.0f}, p90 {p['p90']:.0f}, p99 {p['p99']:.0f}, max {p['max']:.0f}; "
+                   note=(f"round trip µs p50 {p['p50']:.0f}, p90 {p['p90']:.0f}, p99 {p['p99']:.0f}, "
+                         f"max {p['max']:.0f}; "
                          f"start-up {num(keys, f'{ctl}_startup_s'):.2f} s, not counted; "
                          f"peak RSS MB {rss}"))
         if ctl.startswith("rclpy"):
@@ -120,7 +121,8 @@ def recorder(keys):
         recorded = int(num(keys, f"{run}_recorded"))
         rows.append(dict(section="recorder", id=f"rec_{run}", name=f"Rust: wagon_bag record over DDS, {what}{tag}",
                          build=keys.get("build", ["release"])[0],
-                         reps=1, median_s=n / rate, median_cpu_s=None, rate=rate, no_loss=num(keys, f"{run}_no_loss") == 1,
+                         reps=1, median_s=n / rate, median_cpu_s=None, rate=rate,
+                         no_loss=num(keys, f"{run}_no_loss") == 1,
                          ratio_to=None, figure=f"{rate:,.0f} msg/s",
                          note=f"{recorded}/{n} recorded, {'no loss, in order' if recorded == n and ok else 'LOSS'}; "
                               f"recorder peak RSS {num(keys, f'{run}_rss_mib'):.0f} MiB"))
@@ -137,8 +139,10 @@ def recorder(keys):
     rows.append(dict(section="recorder", id="analyze", name=f"Rust: wagon_bag analyze, whole bag, every figure{tag}",
                      reps=int(num(keys, "analyze_runs")), median_s=num(keys, "analyze_seconds"),
                      median_cpu_s=num(keys, "analyze_cpu_s"), ratio_to=None,
-                     figure=f"{messages / 1e6:.2f} M messages", note=f"peak RSS {num(keys, 'analyze_rss_mib'):.0f} MiB"))
-    rows.append(dict(section="recorder", id="py_read_bag", name="wagon_analysis.read_bag + pandas, coach peak/RMS a only",
+                     figure=f"{messages / 1e6:.2f} M messages",
+                     note=f"peak RSS {num(keys, 'analyze_rss_mib'):.0f} MiB"))
+    rows.append(dict(section="recorder", id="py_read_bag",
+                     name="wagon_analysis.read_bag + pandas, coach peak/RMS a only",
                      reps=1, median_s=num(keys, "py_read_bag_seconds"), median_cpu_s=num(keys, "py_read_bag_cpu_s"),
                      ratio_to="analyze",
                      figure=f"{int(num(keys, 'py_read_bag_messages')) / 1e6:.2f} M messages read",

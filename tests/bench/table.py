@@ -23,8 +23,10 @@ SECTIONS = {
     "closed_loop": "In process: the paper's PID closed loop (plant 1e-4 s, PID 1 ms)",
     "plant": "In process: bare plant stepping",
     "tune": "In process: Ziegler-Nichols tuner (wagon tune)",
-    "dds": "Over DDS: the paper's PID loop in lockstep, 1 ms control period (each run in a private network namespace)",
-    "recorder": "Recording and reading bags (wagon_bag record: 12-byte rosgraph_msgs/Clock messages over DDS; analyze: a wagon run bag)",
+    "dds": "Over DDS: the paper's PID loop in lockstep, 1 ms control period "
+    "(each run in a private network namespace)",
+    "recorder": "Recording and reading bags (wagon_bag record: 12-byte rosgraph_msgs/Clock messages over DDS; "
+    "analyze: a wagon run bag)",
 }
 
 

@@ -27,7 +27,6 @@ import time
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 

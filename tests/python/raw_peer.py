@@ -41,7 +41,6 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 from rclpy.serialization import deserialize_message
-
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
@@ -69,14 +68,14 @@ def talk(args):
     while time.monotonic() < deadline:
         # Lengths vary with n, so CDR bodies end on every alignment.
         s = String()
-        s.data = "hello %d" % n + "!" * (n % 4)
+        s.data = f"hello {n}" + "!" * (n % 4)
         chatter.publish(s)
         emit({"topic": chatter_topic, "key": s.data,
               "stamp_ns": node.get_clock().now().nanoseconds})
         js = JointState()
         now = node.get_clock().now()
         js.header.stamp = now.to_msg()
-        js.header.frame_id = "joint %d" % n + "!" * (n % 4)
+        js.header.frame_id = f"joint {n}" + "!" * (n % 4)
         js.name = ["coach", "bogie"]
         js.position = [0.5 * n, -1.25]
         js.velocity = [float(n)]
@@ -185,7 +184,7 @@ def pubinfo(args):
                 "node": i.node_name,
                 "namespace": i.node_namespace,
                 "type": i.topic_type,
-                "type_hash": "RIHS%02d_%s" % (h.version, bytes(h.value).hex()),
+                "type_hash": f"RIHS{h.version:02d}_{bytes(h.value).hex()}",
                 "qos": qos_json(i.qos_profile),
             })
     emit(out)

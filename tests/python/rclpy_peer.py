@@ -23,14 +23,28 @@ import array
 import json
 import sys
 import time
+from pathlib import Path
 
 import rclpy
-from rclpy.node import Node
-
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
+from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
+
+# The wagon's names from the checkout, for a python that has not installed wagon_analysis (e.g.
+# $WAGON_PYTHON); the test venv has it installed, and that copy comes first.
+sys.path.append(str(Path(__file__).resolve().parents[2] / "wagon_analysis" / "src"))
+from wagon_analysis.names import (
+    ACTUATOR_FORCE,
+    ACTUATOR_FORCE_COMMAND,
+    CLOCK,
+    COACH_ACCELEROMETER,
+    RIDE_COMFORT,
+    TRACK_IRREGULARITY,
+    WAGON_STATE,
+    WHEEL_NAMES,
+)
 
 
 def to_py(value):
@@ -61,11 +75,11 @@ def listen(args):
     node = Node("wagon_test_listener")
     got = {}
     topics = [
-        ("/clock", Clock),
-        ("/wagon/state", JointState),
-        ("/coach/accelerometer", Imu),
-        ("/actuator/force", WrenchStamped),
-        ("/ride/comfort", DiagnosticArray),
+        (CLOCK, Clock),
+        (WAGON_STATE, JointState),
+        (COACH_ACCELEROMETER, Imu),
+        (ACTUATOR_FORCE, WrenchStamped),
+        (RIDE_COMFORT, DiagnosticArray),
     ]
     subs = []
     for name, ty in topics:
@@ -80,13 +94,13 @@ def listen(args):
 
 def talk(args):
     node = Node("wagon_test_talker")
-    js_pub = node.create_publisher(JointState, "/track/irregularity", 10)
-    w_pub = node.create_publisher(WrenchStamped, "/actuator/force_command", 10)
+    js_pub = node.create_publisher(JointState, TRACK_IRREGULARITY, 10)
+    w_pub = node.create_publisher(WrenchStamped, ACTUATOR_FORCE_COMMAND, 10)
     js = JointState()
     js.header.stamp.sec = 3
     js.header.stamp.nanosec = 500_000_000
     js.header.frame_id = "track"
-    js.name = ["wheel_11", "wheel_12", "wheel_21", "wheel_22"]
+    js.name = list(WHEEL_NAMES)
     js.position = [0.001, -0.002, 0.5, 0.25]
     w = WrenchStamped()
     w.header.stamp.sec = 3
@@ -105,7 +119,7 @@ def talk(args):
 
 def clock(args):
     node = Node("wagon_test_clock")
-    pub = node.create_publisher(Clock, "/clock", 10)
+    pub = node.create_publisher(Clock, CLOCK, 10)
     msg = Clock()
     msg.clock.sec = args.sec
     msg.clock.nanosec = args.nanosec
@@ -124,13 +138,13 @@ def params(args):
     node = Node("wagon_test_param_client")
     client = AsyncParameterClient(node, args.node)
     if not client.wait_for_services(timeout_sec=args.timeout):
-        emit({"error": "parameter services of %s not found" % args.node})
+        emit({"error": f"parameter services of {args.node} not found"})
         return 2
 
     def call(future):
         rclpy.spin_until_future_complete(node, future, timeout_sec=10.0)
         if not future.done():
-            raise RuntimeError("no answer from %s" % args.node)
+            raise RuntimeError(f"no answer from {args.node}")
         return future.result()
 
     out = {}

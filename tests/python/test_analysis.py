@@ -17,16 +17,25 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from wagon_testlib import BIN_DIR, ROOT, binary, new_domain
-
 import wagon_analysis
 from wagon_analysis import BagError, bag_info, read_bag
 from wagon_analysis.compare import compare_bags, rust_analyze
+from wagon_analysis.names import (
+    ACCELEROMETERS,
+    ACTUATOR_FORCE,
+    ACTUATOR_FORCE_COMMAND,
+    BODY_NAMES,
+    BOGIE_ACCELEROMETER,
+    CLOCK,
+    COACH,
+    COACH_ACCELEROMETER,
+    TRACK_IRREGULARITY,
+    WAGON_STATE,
+    WHEEL_NAMES,
+)
+from wagon_testlib import BIN_DIR, PAPER_STEPS, ROOT, binary, new_domain
 
 FIXTURES = ROOT.parent / "shared" / "fixtures" / "rosbag2"
-BODIES = ["coach", "bogie", "wheel_11", "wheel_12", "wheel_21", "wheel_22"]
-WHEELS = ["11", "12", "21", "22"]
-STEPS = 20001  # 20 s at 1 ms, t = 0 included
 CLI = Path(sys.executable).with_name("wagon-analysis")
 EXAMPLES = ROOT / "wagon_analysis" / "examples"
 
@@ -66,7 +75,7 @@ def paper(tmp_path_factory):
         while proc.poll() is None:
             time.sleep(2.0)
             now = collector.to_dataframes()
-            polls.append((collector.runs(), len(now["/wagon/state"]), collector.missing_stamps()))
+            polls.append((collector.runs(), len(now[WAGON_STATE]), collector.missing_stamps()))
         stdout, stderr = proc.communicate(timeout=60)
         done = SimpleNamespace(returncode=proc.returncode, stdout=stdout, stderr=stderr)
         assert done.returncode == 0, f"wagon run paper failed:\n{stderr[-3000:]}"
@@ -75,7 +84,7 @@ def paper(tmp_path_factory):
         live = SimpleNamespace(
             runs=collector.runs(),
             frames=collector.all_runs(),
-            missing=[collector.missing_stamps("/wagon/state", run=i, since_ns=0) for i in range(collector.runs())],
+            missing=[collector.missing_stamps(WAGON_STATE, run=i, since_ns=0) for i in range(collector.runs())],
             duplicates=collector.duplicates(),
             polls=polls,
             error=collector.error,
@@ -122,43 +131,44 @@ def test_read_bag_has_every_topic_with_the_metadata_counts(paper, frames, run):
     info = bag_info(getattr(paper, run))
     got = frames[run]
     assert set(got) == set(info.topics)
-    expected_topics = {"/clock", "/wagon/state", "/coach/accelerometer", "/bogie/accelerometer", "/actuator/force",
-                       "/track/irregularity"} | ({"/actuator/force_command"} if run == "pid" else set())
+    expected_topics = {CLOCK, WAGON_STATE, COACH_ACCELEROMETER, BOGIE_ACCELEROMETER, ACTUATOR_FORCE,
+                       TRACK_IRREGULARITY} | ({ACTUATOR_FORCE_COMMAND} if run == "pid" else set())
     assert expected_topics <= set(got)
     for topic, meta in info.topics.items():
         assert len(got[topic]) == meta.count, topic
     for topic in expected_topics:
         steps = one_per_step(got[topic])
-        assert len(steps) == STEPS, topic
+        assert len(steps) == PAPER_STEPS, topic
         # index = sim time: the stamps of step k are k ms
-        np.testing.assert_array_equal(np.round(steps.index.to_numpy() * 1000).astype(int), np.arange(STEPS))
-    clock = got["/clock"]
+        np.testing.assert_array_equal(np.round(steps.index.to_numpy() * 1000).astype(int), np.arange(PAPER_STEPS))
+    clock = got[CLOCK]
     np.testing.assert_array_equal(clock.index.to_numpy(), (clock["clock.sec"] * 10**9 + clock["clock.nanosec"]) / 1e9)
-    imu = got["/coach/accelerometer"]
+    imu = got[COACH_ACCELEROMETER]
     assert (imu["orientation_covariance.0"] == -1.0).all()
     assert [f"orientation_covariance.{i}" in imu.columns for i in range(9)] == [True] * 9
-    assert "wrench.force.z" in got["/actuator/force"].columns
+    assert "wrench.force.z" in got[ACTUATOR_FORCE].columns
 
 
 @pytest.mark.parametrize("run", ["passive", "pid"])
 def test_read_bag_values_equal_the_rust_csv_export(frames, csv_export, run):
     got, csv = {t: one_per_step(f) for t, f in frames[run].items()}, csv_export[run]
-    assert len(csv) == STEPS
-    state = got["/wagon/state"]
+    assert len(csv) == PAPER_STEPS
+    state = got[WAGON_STATE]
     np.testing.assert_array_equal(state.index.to_numpy(), csv["time"].to_numpy())
-    for body in BODIES:
+    for body in BODY_NAMES:
         np.testing.assert_array_equal(state[f"position.{body}"].to_numpy(), csv[f"x_{body}"].to_numpy(), err_msg=body)
         np.testing.assert_array_equal(state[f"velocity.{body}"].to_numpy(), csv[f"v_{body}"].to_numpy(), err_msg=body)
-    for body in ("coach", "bogie"):
-        a = got[f"/{body}/accelerometer"]
+    for body, topic in ACCELEROMETERS.items():
+        a = got[topic]
         np.testing.assert_array_equal(a.index.to_numpy(), csv["time"].to_numpy())
         np.testing.assert_array_equal(a["linear_acceleration.z"].to_numpy(), csv[f"a_{body}"].to_numpy())
-    rails = got["/track/irregularity"]
-    for w in WHEELS:
-        np.testing.assert_array_equal(rails[f"position.wheel_{w}"].to_numpy(), csv[f"rail_{w}"].to_numpy())
-    np.testing.assert_array_equal(got["/actuator/force"]["wrench.force.z"].to_numpy(), csv["applied_force"].to_numpy())
+    rails = got[TRACK_IRREGULARITY]
+    for w in WHEEL_NAMES:
+        rail = csv[f"rail_{w.removeprefix('wheel_')}"]
+        np.testing.assert_array_equal(rails[f"position.{w}"].to_numpy(), rail.to_numpy())
+    np.testing.assert_array_equal(got[ACTUATOR_FORCE]["wrench.force.z"].to_numpy(), csv["applied_force"].to_numpy())
     if run == "pid":
-        command = got["/actuator/force_command"]["wrench.force.z"].to_numpy()
+        command = got[ACTUATOR_FORCE_COMMAND]["wrench.force.z"].to_numpy()
         np.testing.assert_array_equal(command, csv["force_command"].to_numpy())
         assert np.abs(command).max() > 0
 
@@ -189,9 +199,9 @@ def test_frames_keep_no_decoded_value_alive():
 
 def test_read_bag_reads_a_bare_mcap_file(paper, frames):
     (mcap,) = sorted(paper.pid.glob("*.mcap"))
-    bare = read_bag(mcap, topics=["/wagon/state"])
-    assert list(bare) == ["/wagon/state"]
-    pd.testing.assert_frame_equal(bare["/wagon/state"], frames["pid"]["/wagon/state"])
+    bare = read_bag(mcap, topics=[WAGON_STATE])
+    assert list(bare) == [WAGON_STATE]
+    pd.testing.assert_frame_equal(bare[WAGON_STATE], frames["pid"][WAGON_STATE])
 
 
 def test_raw_figures_agree_with_wagon_bag_analyze(paper, rust):
@@ -200,16 +210,17 @@ def test_raw_figures_agree_with_wagon_bag_analyze(paper, rust):
     assert c.rust_error is None
     assert c.names == ("passive", "pid")
     for i, run in enumerate(rust["runs"]):
-        for body in ("coach", "bogie"):
+        for body in ACCELEROMETERS:
             for key in ("peak_displacement", "peak_velocity", "peak_acceleration", "rms_acceleration"):
-                assert c.raw[i][body][key] == pytest.approx(run["bodies"][body][key], rel=1e-12), (run["name"], body, key)
+                assert c.raw[i][body][key] == pytest.approx(run["bodies"][body][key], rel=1e-12), (
+                    run["name"], body, key)
     table = c.table()
-    assert table.loc[("coach", "wk_rms"), "improvement_percent"] == rust["improvement_percent"]["coach"]["wk_rms"]
-    assert table.loc[("coach", "peak_displacement"), "improvement_percent"] == pytest.approx(
-        rust["improvement_percent"]["coach"]["peak_displacement"], rel=1e-9)
+    assert table.loc[(COACH, "wk_rms"), "improvement_percent"] == rust["improvement_percent"][COACH]["wk_rms"]
+    assert table.loc[(COACH, "peak_displacement"), "improvement_percent"] == pytest.approx(
+        rust["improvement_percent"][COACH]["peak_displacement"], rel=1e-9)
     # and the table `wagon run` printed says the same
     line = next(ln for ln in paper.table.splitlines() if ln.strip().startswith("ISO 2631 Wk RMS"))
-    assert line.split()[-2] == f"{rust['improvement_percent']['coach']['wk_rms']:+.1f}"
+    assert line.split()[-2] == f"{rust['improvement_percent'][COACH]['wk_rms']:+.1f}"
 
 
 # ---- (2) rosbag2's own bags
@@ -253,7 +264,7 @@ def test_read_bag_reads_the_rosbag2_test_bags_with_test_msgs_types():
     for topic, rows in theirs.items():
         mine = cdr[topic].drop(columns="log_time_ns").to_dict("records")
         assert len(mine) == len(rows)
-        for a, b in zip(mine, rows):
+        for a, b in zip(mine, rows, strict=True):
             assert set(a) == set(b), topic
             for k in a:
                 if k.startswith("byte_value"):  # ROS 2 byte is an octet: 0..255, rosbags gives int8
@@ -276,19 +287,19 @@ def test_collector_got_every_step_of_wagon_state_and_the_bags_values(paper, fram
     assert live.runs == 2, f"the collector saw {live.runs} runs"
     # read while the run went on: growing, never a gap
     assert len(live.polls) >= 3
-    assert any(0 < n < STEPS for _, n, _ in live.polls), live.polls
+    assert any(0 < n < PAPER_STEPS for _, n, _ in live.polls), live.polls
     assert all(missing == [] for _, _, missing in live.polls)
     for i, run in enumerate(["passive", "pid"]):
-        state = live.frames[i]["/wagon/state"]
+        state = live.frames[i][WAGON_STATE]
         assert live.missing[i] == [], f"{run}: {len(live.missing[i])} steps lost, first {live.missing[i][:5]} ns"
-        assert len(state) == STEPS, f"{run}: {len(state)} of {STEPS} steps"
-        bag_state = one_per_step(frames[run]["/wagon/state"])
+        assert len(state) == PAPER_STEPS, f"{run}: {len(state)} of {PAPER_STEPS} steps"
+        bag_state = one_per_step(frames[run][WAGON_STATE])
         np.testing.assert_array_equal(state.index.to_numpy(), bag_state.index.to_numpy())
         np.testing.assert_array_equal(state["position.coach"].to_numpy(), bag_state["position.coach"].to_numpy())
         np.testing.assert_array_equal(state["velocity.bogie"].to_numpy(), bag_state["velocity.bogie"].to_numpy())
     # the controller's topic is only in the pid run, and it was assigned to that run
-    assert len(live.frames[0]["/actuator/force_command"]) == 0
-    assert len(live.frames[1]["/actuator/force_command"]) > 0
+    assert len(live.frames[0][ACTUATOR_FORCE_COMMAND]) == 0
+    assert len(live.frames[1][ACTUATOR_FORCE_COMMAND]) > 0
 
 
 def test_plots_from_a_live_collection(paper, tmp_path):
@@ -335,7 +346,7 @@ def test_cli_compare_prints_the_table_and_the_comfort_improvement(paper, rust):
     done = subprocess.run([str(CLI), "compare", str(paper.passive), str(paper.pid)], capture_output=True, text=True,
                           timeout=600, env=tool_env())
     assert done.returncode == 0, done.stderr
-    wk = rust["improvement_percent"]["coach"]["wk_rms"]
+    wk = rust["improvement_percent"][COACH]["wk_rms"]
     assert f"comfort improvement, coach: ISO 2631 Wk RMS {wk:+.1f} %" in done.stdout
     assert "Sperling Wz" in done.stdout and "peak |x| (m)" in done.stdout
 
@@ -385,8 +396,8 @@ def test_example_compare_bags_prints_the_comfort_improvement(paper, rust):
     done = subprocess.run([sys.executable, str(EXAMPLES / "compare_bags.py"), str(paper.passive), str(paper.pid)],
                           capture_output=True, text=True, timeout=600, env=tool_env())
     assert done.returncode == 0, done.stderr
-    coach = {r["name"]: r["bodies"]["coach"] for r in rust["runs"]}
-    wk = rust["improvement_percent"]["coach"]["wk_rms"]
+    coach = {r["name"]: r["bodies"][COACH] for r in rust["runs"]}
+    wk = rust["improvement_percent"][COACH]["wk_rms"]
     expected = (f"coach ISO 2631-1 Wk RMS: {coach['passive']['wk_rms']:.3f} -> {coach['pid']['wk_rms']:.3f} m/s², "
                 f"comfort improvement {wk:+.1f} %")
     assert expected in done.stdout, done.stdout

@@ -16,10 +16,11 @@ import yaml
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters, SetParametersAtomically
 
+from wagon_analysis.names import PID_CONTROLLER, TRACK_INPUT, WAGON_PLANT
 from wagon_testlib import NodeProcess, Rclpy, binary, new_domain, node_params, short_paper_scenario
 
 T = ParameterType
-NODES = ["wagon_plant", "pid_controller", "track_input"]
+NODES = [WAGON_PLANT, PID_CONTROLLER, TRACK_INPUT]
 
 
 def value(ptype, v):
@@ -63,15 +64,18 @@ def cases(name, d):
             below = r.from_value if "> " in d.additional_constraints else r.from_value - 1.0
             out.append(("below the range", value(T.PARAMETER_DOUBLE, below), cli(below), allowed))
             if r.to_value < 1e308:
-                out.append(("above the range", value(T.PARAMETER_DOUBLE, r.to_value + 1.0), cli(r.to_value + 1.0), allowed))
+                above = r.to_value + 1.0
+                out.append(("above the range", value(T.PARAMETER_DOUBLE, above), cli(above), allowed))
     if d.type == T.PARAMETER_DOUBLE_ARRAY:
         out.append(("NaN in an array", value(T.PARAMETER_DOUBLE_ARRAY, [math.nan] * 4), None, named))
     if d.type == T.PARAMETER_INTEGER:
         allowed = named + [d.additional_constraints]
         for r in d.integer_range:
-            out.append(("below the range", value(T.PARAMETER_INTEGER, r.from_value - 1), str(r.from_value - 1), allowed))
+            below = r.from_value - 1
+            out.append(("below the range", value(T.PARAMETER_INTEGER, below), str(below), allowed))
             if r.to_value < 2**63 - 1:
-                out.append(("above the range", value(T.PARAMETER_INTEGER, r.to_value + 1), str(r.to_value + 1), allowed))
+                above = r.to_value + 1
+                out.append(("above the range", value(T.PARAMETER_INTEGER, above), str(above), allowed))
     if d.type == T.PARAMETER_STRING and d.additional_constraints.startswith("one of "):
         allowed = d.additional_constraints[len("one of "):].split(", ")
         out.append(("not one of the values", value(T.PARAMETER_STRING, "not_a_value"), "not_a_value", named + allowed))
@@ -82,7 +86,7 @@ def running_params(node):
     scenario = short_paper_scenario(duration=1.0)
     track, plant, pid = node_params(scenario)
     # The plant waits for subscribers that never come, so it stays up for the calls.
-    return {"track_input": track, "pid_controller": pid, "wagon_plant": dict(plant, wait_for_subscribers=5)}[node]
+    return {TRACK_INPUT: track, PID_CONTROLLER: pid, WAGON_PLANT: dict(plant, wait_for_subscribers=5)}[node]
 
 
 class Params:
@@ -103,7 +107,7 @@ class Params:
         names = [n for n in self.call(ListParameters, "list_parameters", ListParameters.Request()).result.names
                  if n != "use_sim_time"]
         ds = self.call(DescribeParameters, "describe_parameters", DescribeParameters.Request(names=names)).descriptors
-        return dict(zip(names, ds))
+        return dict(zip(names, ds, strict=False))
 
     def get(self, names):
         return self.call(GetParameters, "get_parameters", GetParameters.Request(names=names)).values
@@ -164,9 +168,9 @@ def refused_at_start(node, descriptors):
 def test_cross_parameter_rules_refused_at_runtime_with_the_reason(tmp_path):
     domain = new_domain()
     peer = Rclpy(domain)
-    nodes = {n: NodeProcess(n, running_params(n), tmp_path, domain) for n in ["track_input", "wagon_plant"]}
+    nodes = {n: NodeProcess(n, running_params(n), tmp_path, domain) for n in [TRACK_INPUT, WAGON_PLANT]}
     try:
-        track = Params(peer, "track_input")
+        track = Params(peer, TRACK_INPUT)
         bump = Parameter(name="kind", value=value(T.PARAMETER_STRING, "bump"))
         bad_length = Parameter(name="length", value=value(T.PARAMETER_DOUBLE, -1.0))
         r = track.set_atomically([bump, bad_length])
@@ -178,7 +182,7 @@ def test_cross_parameter_rules_refused_at_runtime_with_the_reason(tmp_path):
         r = track.set([Parameter(name="kind", value=value(T.PARAMETER_STRING, "measured"))])[0]
         assert not r.successful and "'path'" in r.reason, r.reason
 
-        plant = Params(peer, "wagon_plant")
+        plant = Params(peer, WAGON_PLANT)
         r = plant.set([Parameter(name="physics_step", value=value(T.PARAMETER_DOUBLE, 2e-4))])[0]
         assert not r.successful and "start only" in r.reason, r.reason
         assert plant.set([Parameter(name="coach_mass", value=value(T.PARAMETER_DOUBLE, 30000.0))])[0].successful
@@ -208,19 +212,19 @@ def start(node, *args):
 
 
 def test_cross_parameter_rules_and_params_files_refused_at_start(tmp_path):
-    code, out = start("track_input", "-p", "kind:=bump", "-p", "length:=-1.0")
+    code, out = start(TRACK_INPUT, "-p", "kind:=bump", "-p", "length:=-1.0")
     assert code != 0 and "`length`" in out, out
-    code, out = start("wagon_plant", "-p", "physics_step:=0.0003")
+    code, out = start(WAGON_PLANT, "-p", "physics_step:=0.0003")
     assert code != 0 and "physics_step" in out, out
 
     unknown = tmp_path / "unknown.yaml"
-    unknown.write_text(yaml.safe_dump({"/pid_controller": {"ros__parameters": {"kp": 1.0, "kq": 2.0}}}))
-    code, out = start("pid_controller", "--params-file", str(unknown))
+    unknown.write_text(yaml.safe_dump({f"/{PID_CONTROLLER}": {"ros__parameters": {"kp": 1.0, "kq": 2.0}}}))
+    code, out = start(PID_CONTROLLER, "--params-file", str(unknown))
     assert code != 0 and str(unknown) in out and "'kq'" in out, out
     # A section for every node (/**) may hold other nodes' parameters: a warning, not an error.
     shared = tmp_path / "shared.yaml"
     shared.write_text(yaml.safe_dump({"/**": {"ros__parameters": {"kq": 2.0, "duration": 0.0}}}))
-    proc = subprocess.Popen([binary("pid_controller"), "--ros-args", "--params-file", str(shared)],
+    proc = subprocess.Popen([binary(PID_CONTROLLER), "--ros-args", "--params-file", str(shared)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             env=start_env())
     try:
@@ -232,8 +236,8 @@ def test_cross_parameter_rules_and_params_files_refused_at_start(tmp_path):
     assert "'kq'" in out and "ignored" in out, out
 
     broken = tmp_path / "broken.yaml"
-    broken.write_text("/wagon_plant:\n  ros__parameters:\n    coach_mass: [1.0\n    coupling: paper\n")
-    code, out = start("wagon_plant", "--params-file", str(broken))
+    broken.write_text(f"/{WAGON_PLANT}:\n  ros__parameters:\n    coach_mass: [1.0\n    coupling: paper\n")
+    code, out = start(WAGON_PLANT, "--params-file", str(broken))
     assert code != 0 and str(broken) in out and "line" in out, out
-    code, out = start("wagon_plant", "--params-file", str(tmp_path / "missing.yaml"))
+    code, out = start(WAGON_PLANT, "--params-file", str(tmp_path / "missing.yaml"))
     assert code != 0 and "missing.yaml" in out, out

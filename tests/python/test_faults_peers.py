@@ -12,9 +12,18 @@ import pytest
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 
-from test_nodes import collect, peer, start_all, stop  # noqa: F401  (peer is a fixture)
+from test_nodes import collect, start_all, stop
 from wagon_analysis import read_bag
-from wagon_testlib import NodeProcess, binary, node_params, short_paper_scenario, simulate_trace, stamp_ns
+from wagon_analysis.names import (
+    ACTUATOR_FORCE,
+    ACTUATOR_FORCE_COMMAND,
+    PID_CONTROLLER,
+    TRACK_INPUT,
+    TRACK_IRREGULARITY,
+    WAGON_PLANT,
+    WAGON_STATE,
+)
+from wagon_testlib import PERIOD_NS, NodeProcess, binary, node_params, short_paper_scenario, simulate_trace, stamp_ns
 
 PEER_TIMEOUT = 1.5
 
@@ -30,17 +39,17 @@ def test_lockstep_continues_passive_when_the_controller_dies(peer, tmp_path):
     plant, others = start_all(tmp_path, peer, scenario,
                               {"peer_timeout": PEER_TIMEOUT, "on_peer_loss": "continue"})
     forces = []
-    collect(peer, "/actuator/force", WrenchStamped, forces)
+    collect(peer, ACTUATOR_FORCE, WrenchStamped, forces)
     try:
         wait_for(peer, lambda: len(forces) > 200, 60, "no forces", plant)
-        pid = next(n for n in others if n.name == "pid_controller")
+        pid = next(n for n in others if n.name == PID_CONTROLLER)
         pid.proc.kill()
         code = wait_exit(peer, plant.proc, 120)
     finally:
         stop(others + [plant])
     assert code == 0, plant.output()
     log = plant.output()
-    assert "/pid_controller" in log and "continuing passive" in log, log
+    assert f"/{PID_CONTROLLER}" in log and "continuing passive" in log, log
     # Every step published, the last ones with no force.
     peer.spin_until(lambda: False, 0.5)
     stamps = sorted({stamp_ns(f.header) for f in forces})
@@ -56,7 +65,7 @@ def test_lockstep_stops_naming_the_track_node_when_it_is_stopped(peer, tmp_path)
     scenario = short_paper_scenario(duration=20.0, coupling="passive")
     plant, others = start_all(tmp_path, peer, scenario, {"peer_timeout": PEER_TIMEOUT})
     states = []
-    collect(peer, "/wagon/state", JointState, states)
+    collect(peer, WAGON_STATE, JointState, states)
     track = others[0]
     try:
         wait_for(peer, lambda: len(states) > 100, 60, "no states", plant)
@@ -69,7 +78,7 @@ def test_lockstep_stops_naming_the_track_node_when_it_is_stopped(peer, tmp_path)
         stop(others + [plant])
     assert code != 0
     log = plant.output()
-    assert "/track/irregularity" in log and "/track_input" in log, log
+    assert TRACK_IRREGULARITY in log and f"/{TRACK_INPUT}" in log, log
     assert took < PEER_TIMEOUT + 5, took
 
 
@@ -81,8 +90,8 @@ def test_realtime_controller_loss(peer, tmp_path, policy):
     plant, others = start_all(tmp_path, peer, scenario, {
         "peer_timeout": PEER_TIMEOUT, "on_peer_loss": policy, "stepping": "realtime", "rate": 1.0})
     forces = []
-    collect(peer, "/actuator/force", WrenchStamped, forces)
-    pid = next(n for n in others if n.name == "pid_controller")
+    collect(peer, ACTUATOR_FORCE, WrenchStamped, forces)
+    pid = next(n for n in others if n.name == PID_CONTROLLER)
     try:
         wait_for(peer, lambda: any(f.wrench.force.z != 0.0 for f in forces), 60, "no force", plant)
         if policy == "stop":
@@ -93,7 +102,7 @@ def test_realtime_controller_loss(peer, tmp_path, policy):
             pid.proc.send_signal(signal.SIGCONT)
             assert code != 0
             log = plant.output()
-            assert "/actuator/force_command" in log and "/pid_controller" in log, log
+            assert ACTUATOR_FORCE_COMMAND in log and f"/{PID_CONTROLLER}" in log, log
             assert took < PEER_TIMEOUT + 5, took
             return
         pid.proc.kill()
@@ -108,7 +117,7 @@ def test_realtime_controller_loss(peer, tmp_path, policy):
         assert all(f.wrench.force.z == 0.0 for f in forces if stamp_ns(f.header) > lost_ns)
         _, _, gains = node_params(scenario)
         (tmp_path / "restarted").mkdir()
-        again = NodeProcess("pid_controller", gains, tmp_path / "restarted", peer.domain)
+        again = NodeProcess(PID_CONTROLLER, gains, tmp_path / "restarted", peer.domain)
         others.append(again)
         wait_for(peer, lambda: "answers again" in plant.output(), 30, "no rejoin", plant, again)
         forces.clear()
@@ -123,22 +132,22 @@ def final_state(states):
     return stamp_ns(last.header), list(last.position), list(last.velocity)
 
 
-@pytest.mark.parametrize("order", list(itertools.permutations(["track_input", "pid_controller", "wagon_plant"])))
+@pytest.mark.parametrize("order", list(itertools.permutations([TRACK_INPUT, PID_CONTROLLER, WAGON_PLANT])))
 def test_any_start_order_seconds_apart_gives_the_same_result(peer, tmp_path, order):
     """Lockstep: the nodes started in every order, 1 s apart, finish the run with the result of
     `wagon simulate` (the plant re-publishes an unanswered step; the others wait for it)."""
     scenario = short_paper_scenario(duration=1.0)
     reference = simulate_trace(scenario, tmp_path / "reference")[-1]
     track, plant, pid = node_params(scenario)
-    params = {"track_input": track, "wagon_plant": plant, "pid_controller": pid}
+    params = {TRACK_INPUT: track, WAGON_PLANT: plant, PID_CONTROLLER: pid}
     states = []
-    collect(peer, "/wagon/state", JointState, states)
+    collect(peer, WAGON_STATE, JointState, states)
     nodes = []
     try:
         for name in order:
             nodes.append(NodeProcess(name, params[name], tmp_path, peer.domain))
             peer.spin_until(lambda: False, 1.0)
-        plant_node = next(n for n in nodes if n.name == "wagon_plant")
+        plant_node = next(n for n in nodes if n.name == WAGON_PLANT)
         assert wait_exit(peer, plant_node.proc, 60) == 0, plant_node.output()
         peer.spin_until(lambda: any(stamp_ns(m.header) == 1_000_000_000 for m in states), 5)
     finally:
@@ -153,18 +162,18 @@ def test_a_subscriber_joining_mid_run_gets_every_step_from_then_on(peer, tmp_pat
     scenario = short_paper_scenario(duration=5.0)
     plant, others = start_all(tmp_path, peer, scenario)
     early = []
-    collect(peer, "/wagon/state", JointState, early)
+    collect(peer, WAGON_STATE, JointState, early)
     late = []
     try:
         wait_for(peer, lambda: len(early) > 1000, 60, "no states", plant)
-        collect(peer, "/wagon/state", JointState, late)
+        collect(peer, WAGON_STATE, JointState, late)
         assert plant.wait(60) == 0, plant.output()
         peer.spin_until(lambda: any(stamp_ns(m.header) == 5_000_000_000 for m in late), 10)
     finally:
         stop(others + [plant])
     # From the step it joined at, every step it got is there, without a gap (it may still be behind
     # when the plant exits: what the plant had not yet delivered goes with it).
-    stamps = sorted({stamp_ns(m.header) // 1_000_000 for m in late})
+    stamps = sorted({stamp_ns(m.header) // PERIOD_NS for m in late})
     assert stamps and stamps[0] > 0 and len(stamps) > 500, stamps[:3]
     assert stamps == list(range(stamps[0], stamps[-1] + 1)), "gaps after joining"
 
@@ -226,10 +235,10 @@ def test_a_long_stalled_recorder_holds_up_nothing_and_counts_what_it_lost(peer, 
     states, plant, others = [], None, []
     try:
         plant, others = start_all(tmp_path, peer, scenario)
-        collect(peer, "/wagon/state", JointState, states)
+        collect(peer, WAGON_STATE, JointState, states)
         wait_for(peer, lambda: len(states) > 1000, 60, "no states", plant)
         recorder.proc.send_signal(signal.SIGSTOP)
-        stalled_at = max(stamp_ns(m.header) for m in states) // 1_000_000
+        stalled_at = max(stamp_ns(m.header) for m in states) // PERIOD_NS
         wait_for(peer, lambda: len(states) > stalled_at + ahead or plant.proc.poll() is not None, 120,
                  "the run did not go on while the recorder was stopped", plant)
         assert len(states) > stalled_at + ahead, ("the plant exited early", plant.output())
@@ -244,15 +253,15 @@ def test_a_long_stalled_recorder_holds_up_nothing_and_counts_what_it_lost(peer, 
     assert stamp == 20_000_000_000
     assert x[0] == float(reference["x_coach"]) and v[0] == float(reference["v_coach"]), (x, reference)
     assert code == 0, output
-    steps = recorded_steps(recorder.bag, "/wagon/state")
+    steps = recorded_steps(recorder.bag, WAGON_STATE)
     first, last = min(steps), max(steps)
-    lost = recorder.lost(output, "/wagon/state")
+    lost = recorder.lost(output, WAGON_STATE)
     # Every step missing from the bag between its first and last step is reported lost; more only
     # by a step the plant re-published under load (two messages, one step: the rclpy peer, never
     # stopped, counts those).
     assert last >= stalled_at, (stalled_at, last)
     missing = (last - first + 1) - len(set(steps))
-    in_range = [stamp_ns(m.header) // 1_000_000 for m in states]
+    in_range = [stamp_ns(m.header) // PERIOD_NS for m in states]
     in_range = [k for k in in_range if first <= k <= last]
     republished = len(in_range) - len(set(in_range))
     assert missing <= lost <= missing + republished, (missing, lost, republished, output[-2000:])
@@ -271,12 +280,12 @@ def test_a_recorder_stalled_in_a_realtime_run_resumes_without_a_gap_and_the_plan
     states, plant, others = [], None, []
     try:
         plant, others = start_all(tmp_path, peer, scenario, {"stepping": "realtime", "rate": 1.0})
-        collect(peer, "/wagon/state", JointState, states)
+        collect(peer, WAGON_STATE, JointState, states)
         wait_for(peer, lambda: len(states) > 500, 60, "no states", plant)
         started = time.monotonic() - len(states) / 1000.0
         recorder.proc.send_signal(signal.SIGSTOP)
         peer.spin_until(lambda: False, 1.5)
-        resumed_at = max(stamp_ns(m.header) for m in states) // 1_000_000
+        resumed_at = max(stamp_ns(m.header) for m in states) // PERIOD_NS
         recorder.proc.send_signal(signal.SIGCONT)
         assert wait_exit(peer, plant.proc, 60) == 0, plant.output()
         took = time.monotonic() - started
@@ -286,9 +295,9 @@ def test_a_recorder_stalled_in_a_realtime_run_resumes_without_a_gap_and_the_plan
         code, output = recorder.finish()
     assert took < duration + 2.0, took
     assert code == 0, output
-    steps = sorted(set(recorded_steps(recorder.bag, "/wagon/state")))
+    steps = sorted(set(recorded_steps(recorder.bag, WAGON_STATE)))
     assert steps[0] < 500, steps[0]
     assert steps[-1] > resumed_at, (steps[-1], resumed_at)
     assert steps == list(range(steps[0], steps[-1] + 1)), "a gap in the steps recorded"
-    assert recorder.lost(output, "/wagon/state") == 0, output[-2000:]
+    assert recorder.lost(output, WAGON_STATE) == 0, output[-2000:]
     assert "never reached the recorder" not in output, output[-2000:]

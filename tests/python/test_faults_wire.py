@@ -12,7 +12,21 @@ from geometry_msgs.msg import WrenchStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
+from wagon_analysis.names import (
+    ACTUATOR_FORCE_COMMAND,
+    BODY_NAMES,
+    CLOCK,
+    COACH_ACCELEROMETER,
+    DIAGNOSTICS,
+    PID_CONTROLLER,
+    TRACK_INPUT,
+    TRACK_IRREGULARITY,
+    WAGON_PLANT,
+    WAGON_STATE,
+    WHEEL_NAMES,
+)
 from wagon_testlib import (
+    PERIOD_NS,
     NodeProcess,
     Rclpy,
     new_domain,
@@ -23,9 +37,6 @@ from wagon_testlib import (
     stamp_ns,
 )
 
-BODIES = ["coach", "bogie", "wheel_11", "wheel_12", "wheel_21", "wheel_22"]
-WHEELS = ["wheel_11", "wheel_12", "wheel_21", "wheel_22"]
-PERIOD_NS = 1_000_000
 INJECT_AT_NS = 200 * PERIOD_NS
 
 
@@ -35,7 +46,7 @@ def set_stamp(msg, ns):
     return msg
 
 
-def rails(ns, names=WHEELS, position=None, heights=None):
+def rails(ns, names=WHEEL_NAMES, position=None, heights=None):
     m = JointState()
     set_stamp(m, ns)
     m.header.frame_id = "track"
@@ -67,7 +78,7 @@ def diagnostics_of(peer, node):
                 latest.update({kv.key: kv.value for kv in s.values})
                 latest["__level"] = s.level
 
-    peer.node.create_subscription(DiagnosticArray, "/diagnostics", on, reliable(100))
+    peer.node.create_subscription(DiagnosticArray, DIAGNOSTICS, on, reliable(100))
     return latest
 
 
@@ -79,7 +90,7 @@ def clean_states(states):
     """The plant's own states by stamp (the test's forged /wagon/state messages left out)."""
     out = {}
     for m in states:
-        ok = list(m.name) == BODIES and len(m.position) == 6 and len(m.velocity) == 6
+        ok = list(m.name) == list(BODY_NAMES) and len(m.position) == 6 and len(m.velocity) == 6
         if ok and all(math.isfinite(v) for v in list(m.position) + list(m.velocity)):
             out[stamp_ns(m.header)] = m
     return out
@@ -90,7 +101,7 @@ def assert_clean_run(states, expected):
     assert sorted(by_stamp) == [k * PERIOD_NS for k in range(len(expected))]
     for k, row in enumerate(expected):
         m = by_stamp[k * PERIOD_NS]
-        for i, body in enumerate(BODIES):
+        for i, body in enumerate(BODY_NAMES):
             assert m.position[i] == float(row[f"x_{body}"]), (k, body)
             assert m.velocity[i] == float(row[f"v_{body}"]), (k, body)
 
@@ -107,24 +118,24 @@ def test_plant_refuses_bad_rails_and_commands(tmp_path):
     scenario = short_paper_scenario(duration=1.0)
     expected = simulate_trace(scenario, tmp_path)
     steps, amps = scenario["track"]["step_times"], scenario["track"]["amplitudes"]
-    rails_pub = peer.node.create_publisher(JointState, "/track/irregularity", reliable(100))
-    cmd_pub = peer.node.create_publisher(WrenchStamped, "/actuator/force_command", reliable(100))
+    rails_pub = peer.node.create_publisher(JointState, TRACK_IRREGULARITY, reliable(100))
+    cmd_pub = peer.node.create_publisher(WrenchStamped, ACTUATOR_FORCE_COMMAND, reliable(100))
     states = []
-    peer.node.create_subscription(JointState, "/wagon/state", states.append, reliable())
-    diag = diagnostics_of(peer, "wagon_plant")
+    peer.node.create_subscription(JointState, WAGON_STATE, states.append, reliable())
+    diag = diagnostics_of(peer, WAGON_PLANT)
     injected = []
 
     def answer(clock):
         t = clock.clock.sec * 1_000_000_000 + clock.clock.nanosec
-        good = [a if t / 1e9 >= s else 0.0 for s, a in zip(steps, amps)]
+        good = [a if t / 1e9 >= s else 0.0 for s, a in zip(steps, amps, strict=True)]
         if t == INJECT_AT_NS and not injected:
             injected.append(t)
             bad = [
                 rails(t, heights=[math.nan] + good[1:]),                   # right stamp, NaN
                 rails(t, heights=good[:3] + [math.inf]),                   # right stamp, infinite
-                rails(t, names=WHEELS[:3], heights=good[:3]),              # a wheel missing
-                rails(t, names=WHEELS + ["wheel_31"], heights=good + [0.0]),  # an extra wheel
-                rails(t, names=WHEELS, heights=good[:3]),                  # 3 heights for 4 names
+                rails(t, names=WHEEL_NAMES[:3], heights=good[:3]),         # a wheel missing
+                rails(t, names=[*WHEEL_NAMES, "wheel_31"], heights=good + [0.0]),  # an extra wheel
+                rails(t, names=WHEEL_NAMES, heights=good[:3]),             # 3 heights for 4 names
                 rails(t + PERIOD_NS // 2, heights=good),                   # between two steps
                 rails(t + 100_000 * PERIOD_NS, heights=good),              # a step far ahead
             ]
@@ -149,12 +160,12 @@ def test_plant_refuses_bad_rails_and_commands(tmp_path):
             rails_pub.publish(rails(t, heights=good))                      # a duplicate
             rails_pub.publish(rails(t - 50 * PERIOD_NS, heights=good))     # out of order
 
-    peer.node.create_subscription(Clock, "/clock", answer, reliable())
+    peer.node.create_subscription(Clock, CLOCK, answer, reliable())
     _, plant, pid = node_params(scenario)
-    controller = NodeProcess("pid_controller", pid, tmp_path, domain)
+    controller = NodeProcess(PID_CONTROLLER, pid, tmp_path, domain)
     try:
-        peer.wait_for_publishers({"/actuator/force_command": 2}, 60, [controller])
-        proc = NodeProcess("wagon_plant", dict(plant, wait_for_subscribers=2), tmp_path, domain)
+        peer.wait_for_publishers({ACTUATOR_FORCE_COMMAND: 2}, 60, [controller])
+        proc = NodeProcess(WAGON_PLANT, dict(plant, wait_for_subscribers=2), tmp_path, domain)
         try:
             assert peer.spin_until(lambda: proc.proc.poll() is not None, 120), proc.output()
             assert proc.proc.returncode == 0, proc.output()
@@ -169,20 +180,20 @@ def test_plant_refuses_bad_rails_and_commands(tmp_path):
     assert injected, "step 200 never came"
     assert_clean_run(states, expected)
     want = {
-        "/track/irregularity: not_finite": 2,
-        "/track/irregularity: missing_joint": 1,
-        "/track/irregularity: extra_joint": 1,
-        "/track/irregularity: length_mismatch": 1,
-        "/track/irregularity: off_grid": 1,
-        "/track/irregularity: future": 1,
-        "/track/irregularity: bad_stamp": 1,
-        "/track/irregularity: duplicate": 1,
-        "/track/irregularity: out_of_order": 1,
-        "/actuator/force_command: not_finite": 3,
-        "/actuator/force_command: off_grid": 1,
-        "/actuator/force_command: future": 1,
-        "/actuator/force_command: bad_stamp": 1,
-        "/actuator/force_command: out_of_order": 1,
+        f"{TRACK_IRREGULARITY}: not_finite": 2,
+        f"{TRACK_IRREGULARITY}: missing_joint": 1,
+        f"{TRACK_IRREGULARITY}: extra_joint": 1,
+        f"{TRACK_IRREGULARITY}: length_mismatch": 1,
+        f"{TRACK_IRREGULARITY}: off_grid": 1,
+        f"{TRACK_IRREGULARITY}: future": 1,
+        f"{TRACK_IRREGULARITY}: bad_stamp": 1,
+        f"{TRACK_IRREGULARITY}: duplicate": 1,
+        f"{TRACK_IRREGULARITY}: out_of_order": 1,
+        f"{ACTUATOR_FORCE_COMMAND}: not_finite": 3,
+        f"{ACTUATOR_FORCE_COMMAND}: off_grid": 1,
+        f"{ACTUATOR_FORCE_COMMAND}: future": 1,
+        f"{ACTUATOR_FORCE_COMMAND}: bad_stamp": 1,
+        f"{ACTUATOR_FORCE_COMMAND}: out_of_order": 1,
     }
     want["total"] = sum(want.values())
     assert counts(diag) == want, (diag, log)
@@ -194,7 +205,7 @@ def test_plant_refuses_bad_rails_and_commands(tmp_path):
         lines = warnings(log, topic, reason)
         # Throttled: one line per topic and reason (the faults came within well under a second).
         assert len(lines) == 1, (k, lines, log)
-    assert "wheel_31" in log and "wheel_22" in log  # the warnings say what was wrong
+    assert "wheel_31" in log and WHEEL_NAMES[3] in log  # the warnings say what was wrong
     assert "not reached yet" in log and "between steps" in log
     assert f"refused {want['total']} messages" in log
 
@@ -211,12 +222,12 @@ def test_track_and_controller_refuse_bad_clock_samples_and_states(tmp_path):
     # 2-core CI machine (the plant had finished, its count was 0); 4 s leaves 3.8 s of sim time.
     scenario = short_paper_scenario(duration=4.0)
     expected = simulate_trace(scenario, tmp_path)
-    clock_pub = peer.node.create_publisher(Clock, "/clock", reliable(100))
-    imu_pub = peer.node.create_publisher(Imu, "/coach/accelerometer", reliable(100))
-    state_pub = peer.node.create_publisher(JointState, "/wagon/state", reliable(100))
+    clock_pub = peer.node.create_publisher(Clock, CLOCK, reliable(100))
+    imu_pub = peer.node.create_publisher(Imu, COACH_ACCELEROMETER, reliable(100))
+    state_pub = peer.node.create_publisher(JointState, WAGON_STATE, reliable(100))
     states = []
-    peer.node.create_subscription(JointState, "/wagon/state", states.append, reliable())
-    diags = {n: diagnostics_of(peer, n) for n in ["wagon_plant", "track_input", "pid_controller"]}
+    peer.node.create_subscription(JointState, WAGON_STATE, states.append, reliable())
+    diags = {n: diagnostics_of(peer, n) for n in [WAGON_PLANT, TRACK_INPUT, PID_CONTROLLER]}
     injected = []
 
     def imu(ns, a, nanosec=None):
@@ -229,7 +240,7 @@ def test_track_and_controller_refuse_bad_clock_samples_and_states(tmp_path):
         m.linear_acceleration.z = a
         return m
 
-    def state(ns, names=BODIES, position=None, velocity=None):
+    def state(ns, names=BODY_NAMES, position=None, velocity=None):
         m = JointState()
         set_stamp(m, ns)
         m.name = list(names)
@@ -252,27 +263,27 @@ def test_track_and_controller_refuse_bad_clock_samples_and_states(tmp_path):
         for m in [imu(t, math.nan), imu(t, math.inf), imu(t, 1.0, nanosec=2_000_000_000), imu(PERIOD_NS, 1.0)]:
             imu_pub.publish(m)
         for m in [
-            state(t, names=BODIES[:5]),
-            state(t, names=BODIES + ["wheel_31"]),
+            state(t, names=BODY_NAMES[:5]),
+            state(t, names=[*BODY_NAMES, "wheel_31"]),
             state(t, velocity=[0.0] * 5),
             state(t, velocity=[0.0, math.nan, 0.0, 0.0, 0.0, 0.0]),
         ]:
             state_pub.publish(m)
 
-    peer.node.create_subscription(Clock, "/clock", on_clock, reliable())
+    peer.node.create_subscription(Clock, CLOCK, on_clock, reliable())
     track, plant, pid = node_params(scenario)
-    others = [NodeProcess("track_input", track, tmp_path, domain), NodeProcess("pid_controller", pid, tmp_path, domain)]
+    others = [NodeProcess(TRACK_INPUT, track, tmp_path, domain), NodeProcess(PID_CONTROLLER, pid, tmp_path, domain)]
     want = {
-        "wagon_plant": {"/track/irregularity: off_grid": 1},
-        "track_input": {"/clock: bad_stamp": 2},
-        "pid_controller": {
-            "/coach/accelerometer: not_finite": 1 + 1,
-            "/coach/accelerometer: bad_stamp": 1,
-            "/coach/accelerometer: out_of_order": 1,
-            "/wagon/state: missing_joint": 1,
-            "/wagon/state: extra_joint": 1,
-            "/wagon/state: length_mismatch": 1,
-            "/wagon/state: not_finite": 1,
+        WAGON_PLANT: {f"{TRACK_IRREGULARITY}: off_grid": 1},
+        TRACK_INPUT: {f"{CLOCK}: bad_stamp": 2},
+        PID_CONTROLLER: {
+            f"{COACH_ACCELEROMETER}: not_finite": 1 + 1,
+            f"{COACH_ACCELEROMETER}: bad_stamp": 1,
+            f"{COACH_ACCELEROMETER}: out_of_order": 1,
+            f"{WAGON_STATE}: missing_joint": 1,
+            f"{WAGON_STATE}: extra_joint": 1,
+            f"{WAGON_STATE}: length_mismatch": 1,
+            f"{WAGON_STATE}: not_finite": 1,
         },
     }
     for w in want.values():
@@ -280,8 +291,8 @@ def test_track_and_controller_refuse_bad_clock_samples_and_states(tmp_path):
     logs = {}
     proc = None
     try:
-        peer.wait_for_publishers({"/track/irregularity": 1, "/actuator/force_command": 1}, 60, others)
-        proc = NodeProcess("wagon_plant", dict(plant, wait_for_subscribers=2), tmp_path, domain)
+        peer.wait_for_publishers({TRACK_IRREGULARITY: 1, ACTUATOR_FORCE_COMMAND: 1}, 60, others)
+        proc = NodeProcess(WAGON_PLANT, dict(plant, wait_for_subscribers=2), tmp_path, domain)
         try:
             assert peer.spin_until(lambda: proc.proc.poll() is not None, 120), proc.output()
             assert proc.proc.returncode == 0, proc.output()
@@ -289,7 +300,7 @@ def test_track_and_controller_refuse_bad_clock_samples_and_states(tmp_path):
             peer.spin_until(lambda: all(counts(diags[n]) == want[n] for n in want), 5)
         finally:
             proc.terminate()
-        logs["wagon_plant"] = proc.output()
+        logs[WAGON_PLANT] = proc.output()
     finally:
         for n in others:
             n.terminate()
@@ -306,6 +317,6 @@ def test_track_and_controller_refuse_bad_clock_samples_and_states(tmp_path):
             if k != "total":
                 topic, reason = k.split(": ")
                 assert len(warnings(logs[node], topic, reason)) == 1, (node, k, logs[node])
-    assert "between steps" in logs["wagon_plant"]
-    assert "wheel_31" in logs["pid_controller"] and "older than" in logs["pid_controller"]
-    assert "not a valid sim time" in logs["track_input"]
+    assert "between steps" in logs[WAGON_PLANT]
+    assert "wheel_31" in logs[PID_CONTROLLER] and "older than" in logs[PID_CONTROLLER]
+    assert "not a valid sim time" in logs[TRACK_INPUT]

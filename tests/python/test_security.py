@@ -22,7 +22,20 @@ from geometry_msgs.msg import WrenchStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from wagon_analysis.names import (
+    ACTUATOR_FORCE_COMMAND,
+    BODY_NAMES,
+    CLOCK,
+    DIAGNOSTICS,
+    PID_CONTROLLER,
+    TRACK_INPUT,
+    TRACK_IRREGULARITY,
+    WAGON_PLANT,
+    WAGON_STATE,
+    WHEEL_NAMES,
+)
 from wagon_testlib import (
+    PERIOD_NS,
     NodeProcess,
     Rclpy,
     new_domain,
@@ -32,10 +45,6 @@ from wagon_testlib import (
     simulate_trace,
     stamp_ns,
 )
-
-BODIES = ["coach", "bogie", "wheel_11", "wheel_12", "wheel_21", "wheel_22"]
-WHEELS = ["wheel_11", "wheel_12", "wheel_21", "wheel_22"]
-PERIOD_NS = 1_000_000
 
 
 def stamped(msg, ns):
@@ -54,7 +63,7 @@ def forged_command(ns):
 def forged_rails(ns):
     m = stamped(JointState(), ns)
     m.header.frame_id = "track"
-    m.name = list(WHEELS)
+    m.name = list(WHEEL_NAMES)
     m.position = [0.3] * 4
     return m
 
@@ -65,12 +74,12 @@ class Forger:
     def __init__(self, domain, steps):
         self.peer = Rclpy(domain, name="forger")
         node = self.peer.node
-        self.commands = node.create_publisher(WrenchStamped, "/actuator/force_command", reliable(1000))
-        self.rails = node.create_publisher(JointState, "/track/irregularity", reliable(1000))
+        self.commands = node.create_publisher(WrenchStamped, ACTUATOR_FORCE_COMMAND, reliable(1000))
+        self.rails = node.create_publisher(JointState, TRACK_IRREGULARITY, reliable(1000))
         self.heard = 0
         self.steps = steps
         self.next_blind = 0
-        node.create_subscription(Clock, "/clock", self.answer, reliable(1000))
+        node.create_subscription(Clock, CLOCK, self.answer, reliable(1000))
 
     def send(self, publisher, msg):
         """Publish, or drop when the reliable writer stays full (a flood outruns the plant)."""
@@ -114,16 +123,16 @@ def run_next_to_forger(tmp_path, same_domain):
     def on_state(m):
         states.setdefault(stamp_ns(m.header), m)  # the first message of a stamp
 
-    collector.node.create_subscription(JointState, "/wagon/state", on_state, reliable())
+    collector.node.create_subscription(JointState, WAGON_STATE, on_state, reliable())
     refused = {}
 
     def on_diagnostics(msg):
         for s in msg.status:
-            if s.name == "/wagon_plant: refused input":
+            if s.name == f"/{WAGON_PLANT}: refused input":
                 refused.clear()
                 refused.update({kv.key: int(kv.value) for kv in s.values})
 
-    collector.node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, reliable(100))
+    collector.node.create_subscription(DiagnosticArray, DIAGNOSTICS, on_diagnostics, reliable(100))
 
     def spin_until(done, timeout):
         deadline = time.monotonic() + timeout
@@ -134,17 +143,17 @@ def run_next_to_forger(tmp_path, same_domain):
 
     track, plant, pid = node_params(scenario)
     nodes = [
-        NodeProcess("track_input", track, tmp_path, domain),
-        NodeProcess("pid_controller", pid, tmp_path, domain),
+        NodeProcess(TRACK_INPUT, track, tmp_path, domain),
+        NodeProcess(PID_CONTROLLER, pid, tmp_path, domain),
     ]
     try:
         # The forger's publishers are matched (same domain) or not (another) before the run.
         wanted = 2 if same_domain else 1
-        assert spin_until(lambda: collector.node.count_publishers("/actuator/force_command") >= wanted
-                          and collector.node.count_publishers("/track/irregularity") >= wanted, 30)
+        assert spin_until(lambda: collector.node.count_publishers(ACTUATOR_FORCE_COMMAND) >= wanted
+                          and collector.node.count_publishers(TRACK_IRREGULARITY) >= wanted, 30)
         spin_until(lambda: False, 2.0)
-        others = collector.node.count_publishers("/actuator/force_command")
-        proc = NodeProcess("wagon_plant", dict(plant, wait_for_subscribers=2), tmp_path, domain)
+        others = collector.node.count_publishers(ACTUATOR_FORCE_COMMAND)
+        proc = NodeProcess(WAGON_PLANT, dict(plant, wait_for_subscribers=2), tmp_path, domain)
         nodes.append(proc)
         assert spin_until(lambda: proc.proc.poll() is not None, 180), proc.output()
         assert proc.proc.returncode == 0, proc.output()
@@ -165,11 +174,11 @@ def differs(states, expected):
     bad = []
     for k, row in enumerate(expected):
         m = states.get(k * PERIOD_NS)
-        if m is None or list(m.name) != BODIES:
+        if m is None or list(m.name) != list(BODY_NAMES):
             bad.append(k)
             continue
         if any(m.position[i] != float(row[f"x_{b}"]) or m.velocity[i] != float(row[f"v_{b}"])
-               for i, b in enumerate(BODIES)):
+               for i, b in enumerate(BODY_NAMES)):
             bad.append(k)
     return bad
 

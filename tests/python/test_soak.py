@@ -12,6 +12,7 @@ import shutil
 import subprocess
 import sys
 
+from wagon_analysis.names import RIDE_COMFORT
 from wagon_testlib import BIN_DIR, ROOT
 
 
@@ -31,7 +32,7 @@ def test_soak_short(tmp_path):
     assert not report["failures"]
     assert sorted(r["process"] for r in report["memory"]) == sorted(
         ["wagon", "wagon_bag", "track_input", "pid_controller", "wagon_plant"])
-    per_step = [r for r in report["bags"] if r["topic"] != "/ride/comfort"]
+    per_step = [r for r in report["bags"] if r["topic"] != RIDE_COMFORT]
     assert len(per_step) == 14 and all(r["missing"] == 0 and r["last_step"] == 30000 for r in per_step)
     # 2 x 44 MB of bags: pytest keeps the last three runs' directories.
     shutil.rmtree(keep / "run" / "pid" / "bag")

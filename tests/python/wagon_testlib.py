@@ -1,7 +1,10 @@
-"""Shared pieces of the Python tests: node processes, scenarios, rclpy contexts.
+"""Shared pieces of the Python tests: constants, node processes, scenarios, rclpy contexts.
 
-Every test here opens DDS, so it runs only inside the private network namespace that
-tests/run.sh makes (WAGON_NETNS=1); conftest.py skips the module otherwise.
+The tests that use the processes and contexts open DDS, so they run only inside the private
+network namespace that tests/run.sh makes (WAGON_NETNS=1); conftest.py skips them otherwise (all
+but those marked ``no_dds``). The wagon's names and the paper's gains are in
+``wagon_analysis.names``; test_names.py checks them, and the scenario constants here, against the
+Rust side.
 """
 
 import csv
@@ -16,8 +19,21 @@ from pathlib import Path
 
 import yaml
 
+from wagon_analysis.names import PAPER_GAINS
+
 ROOT = Path(__file__).resolve().parents[2]
 BIN_DIR = Path(os.environ.get("WAGON_BIN_DIR", ROOT / "target" / "debug"))
+
+# Control period of the scenarios (the paper's, and the default of a scenario that names none), ns:
+# step k of a run is stamped k * PERIOD_NS.
+PERIOD_NS = 1_000_000
+# `wagon run paper`: 20 s of sim time, so every per-step topic has PAPER_STEPS steps (t = 0 included).
+PAPER_DURATION_S = 20.0
+PAPER_STEPS = round(PAPER_DURATION_S * 1e9 / PERIOD_NS) + 1
+# How long a test waits for rclpy to discover the publishers of the nodes it started, s. Discovery
+# normally takes well under a second; on a loaded machine 30 s was not always enough in CI (the
+# cause was not found).
+DISCOVERY_S = 90
 
 # Each test gets a domain of its own, so tests that overlap never see each other's nodes.
 _domains = itertools.count(40)
@@ -90,7 +106,7 @@ class NodeProcess:
         return self.proc.returncode
 
 
-def short_paper_scenario(duration=2.0, coupling="paper", gains=(269.4, 4397.47, 4.1263)):
+def short_paper_scenario(duration=2.0, coupling="paper", gains=PAPER_GAINS):
     """The paper's steps, shortened: passive is not run, only one run named `run`."""
     run = {"name": "run", "coupling": coupling}
     if coupling != "passive":
@@ -156,8 +172,12 @@ class Rclpy:
         On time-out the error says what rclpy did see (nodes, topics, counts) and ends with the
         nodes' logs, so that a discovery failure in CI can be told apart: nothing of the nodes
         (participant discovery) or some of their endpoints (endpoint discovery)."""
-        counts = lambda: {t: self.node.count_publishers(t) for t in wanted}
-        found = lambda: all(n >= wanted[t] for t, n in counts().items())
+        def counts():
+            return {t: self.node.count_publishers(t) for t in wanted}
+
+        def found():
+            return all(n >= wanted[t] for t, n in counts().items())
+
         # Now and then in CI (one run in several), rclpy saw the Rust nodes (their names, from
         # ros_discovery_info) but none of their publishers for the whole 90 s; it never happened
         # in 20 runs of the same test outside CI, and its cause is not found. The nodes given
@@ -169,7 +189,8 @@ class Rclpy:
         if nodes:
             warnings.warn(
                 f"rclpy had not discovered the publishers wanted ({wanted}) in {stalled_after:.0f} s "
-                f"(publishers {counts()}); restarting {', '.join(n.name for n in nodes)} once"
+                f"(publishers {counts()}); restarting {', '.join(n.name for n in nodes)} once",
+                stacklevel=2,
             )
             for n in nodes:
                 n.restart()
@@ -189,7 +210,7 @@ class Rclpy:
 
 
 def reliable(depth=10000):
-    from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, DurabilityPolicy
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     return QoSProfile(
         depth=depth,

@@ -35,17 +35,27 @@ from pathlib import Path
 import yaml
 from mcap.reader import make_reader
 
+from wagon_analysis.names import (
+    ACTUATOR_FORCE,
+    ACTUATOR_FORCE_COMMAND,
+    BOGIE_ACCELEROMETER,
+    CLOCK,
+    COACH_ACCELEROMETER,
+    RIDE_COMFORT,
+    TRACK_IRREGULARITY,
+    WAGON_STATE,
+)
+
 PERIOD_NS = 1_000_000  # control period of tests/bench/one_hour.yaml
 PER_STEP = [
-    "/clock",
-    "/track/irregularity",
-    "/wagon/state",
-    "/coach/accelerometer",
-    "/bogie/accelerometer",
-    "/actuator/force",
-    "/actuator/force_command",
+    CLOCK,
+    TRACK_IRREGULARITY,
+    WAGON_STATE,
+    COACH_ACCELEROMETER,
+    BOGIE_ACCELEROMETER,
+    ACTUATOR_FORCE,
+    ACTUATOR_FORCE_COMMAND,
 ]
-COMFORT = "/ride/comfort"
 
 
 def read_rss(path):
@@ -119,7 +129,7 @@ def stamps_of(bag_dir, full_step=None):
             sec, nsec = struct.unpack_from("<iI", message.data, 4)
             stamp = sec * 1_000_000_000 + nsec
             stamps[channel.topic].append(stamp)
-            if stamp == full_stamp and full_at is None and channel.topic == "/wagon/state":
+            if stamp == full_stamp and full_at is None and channel.topic == WAGON_STATE:
                 full_at = message.log_time / 1e9
     meta = yaml.safe_load((Path(bag_dir) / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     counts = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
@@ -135,17 +145,17 @@ def check_bag(label, bag_dir, steps, seconds, from_start, full_step=None):
     for topic, s in stamps.items():
         if counts.get(topic) != len(s):
             failures.append(f"{label}: {topic}: metadata.yaml count {counts.get(topic)}, file {len(s)}")
-    for topic in PER_STEP + [COMFORT]:
+    for topic in PER_STEP + [RIDE_COMFORT]:
         s = stamps.get(topic)
         if not s:
             failures.append(f"{label}: no {topic} in the bag")
             continue
-        unit = PERIOD_NS if topic != COMFORT else 1_000_000_000
-        last = steps if topic != COMFORT else int(seconds)
+        unit = PERIOD_NS if topic != RIDE_COMFORT else 1_000_000_000
+        last = steps if topic != RIDE_COMFORT else int(seconds)
         off_grid = sum(1 for x in s if x % unit)
         distinct = sorted({x // unit for x in s if x % unit == 0})
         first = 0 if from_start else distinct[0]
-        if topic == COMFORT and from_start:
+        if topic == RIDE_COMFORT and from_start:
             first = 1  # the first window ends at t = 1 s
         expected = last - first + 1
         got = sum(1 for k in distinct if first <= k <= last)
@@ -164,7 +174,7 @@ def check_bag(label, bag_dir, steps, seconds, from_start, full_step=None):
         })
         if missing or off_grid or outside or distinct[-1] != last:
             failures.append(
-                f"{label}: {topic}: {missing} of {expected} {'seconds' if topic == COMFORT else 'steps'} "
+                f"{label}: {topic}: {missing} of {expected} {'seconds' if topic == RIDE_COMFORT else 'steps'} "
                 f"({first}..{last}) missing, {off_grid} off the grid, {outside} outside, last {distinct[-1]}"
             )
     return rows, failures, full_at
@@ -201,20 +211,25 @@ def main():
     if where:
         start = ("the 25 % point" if where["from_25pct"] else
                  f"step {a.full_steps}, where the deepest reader history is full, "
-                 f"{where['start_fraction']:.0%} into the plant's {where['plant_wall_s']:.0f} s (the 25 % point is earlier)")
+                 f"{where['start_fraction']:.0%} into the plant's {where['plant_wall_s']:.0f} s "
+                 "(the 25 % point is earlier)")
         print(f"memory (VmRSS, MB = 10^6 B), growth from {start} to the plant's end, bound {a.bound_mb} MB:")
-    print(f"  {'process':<15} {'at start':>8} {'at end':>8} {'max':>8} {'peak':>8} {'growth':>8} {'MB/hour':>9} {'window':>8}")
+    print(f"  {'process':<15} {'at start':>8} {'at end':>8} {'max':>8} {'peak':>8} {'growth':>8} {'MB/hour':>9} "
+          f"{'window':>8}")
     for r in mem:
-        print(f"  {r['process']:<15} {r['rss_at_start_mb']:8.1f} {r['rss_at_end_mb']:8.1f} {r['max_in_window_mb']:8.1f} "
-              f"{r['peak_mb']:8.1f} {r['growth_mb']:+8.2f} {r['growth_mb_per_hour']:+9.2f} {r['window_wall_s']:7.0f}s")
+        print(f"  {r['process']:<15} {r['rss_at_start_mb']:8.1f} {r['rss_at_end_mb']:8.1f} "
+              f"{r['max_in_window_mb']:8.1f} {r['peak_mb']:8.1f} {r['growth_mb']:+8.2f} "
+              f"{r['growth_mb_per_hour']:+9.2f} {r['window_wall_s']:7.0f}s")
 
-    print(f"messages ({steps} steps, step 0..{steps}; /ride/comfort once per sim second):")
-    print(f"  {'bag':<17} {'topic':<24} {'messages':>9} {'distinct':>9} {'dupl.':>6} {'first':>7} {'last':>8} {'missing':>8}")
+    print(f"messages ({steps} steps, step 0..{steps}; {RIDE_COMFORT} once per sim second):")
+    print(f"  {'bag':<17} {'topic':<24} {'messages':>9} {'distinct':>9} {'dupl.':>6} {'first':>7} {'last':>8} "
+          f"{'missing':>8}")
     for r in bags:
         print(f"  {r['bag']:<17} {r['topic']:<24} {r['messages']:9} {r['distinct_stamps']:9} {r['duplicates']:6} "
               f"{r['first_step']:7} {r['last_step']:8} {r['missing']:8}")
     if a.json:
-        Path(a.json).write_text(json.dumps({"memory": mem, "window": where, "bags": bags, "failures": failures}, indent=1))
+        report = {"memory": mem, "window": where, "bags": bags, "failures": failures}
+        Path(a.json).write_text(json.dumps(report, indent=1))
     if failures:
         print("FAILED:")
         for f in failures:

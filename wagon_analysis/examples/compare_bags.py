@@ -12,6 +12,7 @@ import sys
 
 from wagon_analysis import BagError
 from wagon_analysis.compare import AnalysisError, compare_bags
+from wagon_analysis.names import COACH
 
 
 def main(argv):
@@ -31,14 +32,15 @@ def main(argv):
     if comparison.rust_error:
         print(f"no comfort figures: {comparison.rust_error}")
         return 1
-    coach = comparison.comfort()["coach"]
+    coach = comparison.comfort()[COACH]
     before, after = coach["wk_rms"]
     print(f"coach ISO 2631-1 Wk RMS: {before:.3f} -> {after:.3f} m/s², "
           f"comfort improvement {coach['wk_rms_improvement_percent']:+.1f} %")
     before, after = coach["sperling_wz"]
     print(f"coach Sperling Wz:       {before:.3f} -> {after:.3f}, "
           f"improvement {coach['sperling_wz_improvement_percent']:+.1f} %")
-    print(f"coach comfort label:     {coach['comfort'][0].replace('_', ' ')} -> {coach['comfort'][1].replace('_', ' ')}")
+    before, after = (label.replace("_", " ") for label in coach["comfort"])
+    print(f"coach comfort label:     {before} -> {after}")
     return 0
 
 

@@ -30,8 +30,9 @@ def main():
     import matplotlib.pyplot as plt
 
     from wagon_analysis.live import Collector
+    from wagon_analysis.names import CLOCK, COACH_ACCELEROMETER
 
-    topic = "/coach/accelerometer"
+    topic = COACH_ACCELEROMETER
     fig, ax = plt.subplots(figsize=(10, 4))
     if args.window:
         plt.ion()
@@ -54,7 +55,7 @@ def main():
             fig.savefig(args.out, dpi=100)
 
     started = time.monotonic()
-    with Collector(topics=[topic, "/clock"]) as collector:
+    with Collector(topics=[topic, CLOCK]) as collector:
         print(f"listening on {topic} (ROS_DOMAIN_ID from the environment); start `wagon run paper` now", flush=True)
         try:
             while time.monotonic() - started < args.timeout:
@@ -72,7 +73,8 @@ def main():
     draw(collector)
     for i in range(collector.runs()):
         a = collector.to_dataframes(i)[topic]["linear_acceleration.z"]
-        print(f"run {i + 1}: {len(a)} samples, t = {a.index[0]:.3f} .. {a.index[-1]:.3f} s, peak |a| {a.abs().max():.4g} m/s²")
+        print(f"run {i + 1}: {len(a)} samples, t = {a.index[0]:.3f} .. {a.index[-1]:.3f} s, "
+              f"peak |a| {a.abs().max():.4g} m/s²")
         if a.index[0] > 0:
             print(f"  (the first {a.index[0]:.3f} s were published before this subscriber was matched: "
                   "start this script before `wagon run`, which waits for the subscribers it has discovered)")

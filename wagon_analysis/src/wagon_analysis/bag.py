@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import dataclasses
 from array import array
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 import numpy as np
 import pandas as pd
@@ -255,7 +255,7 @@ def flatten(msg, prefix: str = "", out: dict | None = None) -> dict:
             if f in ("position", "velocity", "effort"):
                 values = _as_sequence(getattr(msg, f)) or []
                 if len(values) == len(names):
-                    for n, v in zip(names, values):
+                    for n, v in zip(names, values, strict=True):
                         out[f"{prefix}{f}.{n}"] = v
                 else:
                     for i, v in enumerate(values):
@@ -336,7 +336,8 @@ class _Decoders:
         type_name = schema.name if schema is not None else ""
         if channel.message_encoding != "cdr":
             raise BagError(
-                f"{self.path}: topic {channel.topic} has message encoding {channel.message_encoding!r}; only cdr is read"
+                f"{self.path}: topic {channel.topic} has message encoding {channel.message_encoding!r}; "
+                "only cdr is read"
             )
         decoder = None
         if schema is not None and schema.encoding == "ros2msg" and schema.data:
@@ -344,7 +345,8 @@ class _Decoders:
                 decoder = self.factory.decoder_for(channel.message_encoding, schema)
             except Exception as e:
                 raise BagError(
-                    f"{self.path}: topic {channel.topic}: cannot parse the message definition of {type_name} ({_reason(e)})"
+                    f"{self.path}: topic {channel.topic}: cannot parse the message definition of {type_name} "
+                    f"({_reason(e)})"
                 ) from None
         if decoder is None:
             decoder = self._builtin_decoder(type_name, channel.topic)
@@ -482,7 +484,9 @@ def read_bag(path, topics: Iterable[str] | None = None) -> dict[str, pd.DataFram
     if wanted is not None:
         unknown = wanted - set(info.topics)
         if unknown and info.topics:
-            raise BagError(f"{info.path}: no topic {', '.join(sorted(unknown))} (it has {', '.join(sorted(info.topics))})")
+            raise BagError(
+                f"{info.path}: no topic {', '.join(sorted(unknown))} (it has {', '.join(sorted(info.topics))})"
+            )
     acc: dict[str, tuple[FrameBuilder, array]] = {}
     for topic, log_time, msg in _iter_messages(info.files, wanted):
         entry = acc.get(topic)

@@ -20,10 +20,12 @@ import numpy as np
 import pandas as pd
 
 from .bag import BagError, bag_info, one_per_step, read_bag
+from .names import ACCELEROMETERS, BOGIE, COACH, WAGON_STATE
 
-BODIES = ("coach", "bogie")
-STATE = "/wagon/state"
-ACCELEROMETER = {"coach": "/coach/accelerometer", "bogie": "/bogie/accelerometer"}
+# The bodies compared (those with an accelerometer), their /wagon/state and accelerometer topics.
+BODIES = (COACH, BOGIE)
+STATE = WAGON_STATE
+ACCELEROMETER = ACCELEROMETERS
 
 # (key as wagon_bag --json names it, label, unit)
 RAW_FIGURES = [
@@ -196,7 +198,9 @@ class Comparison:
             lines.append(body)
             for _, r in t.loc[body].iterrows():
                 label = f"{r['label']} ({r['unit']})" if r["unit"] else r["label"]
-                lines.append(f"  {label:32}{_num(r[a_name]):>14}{_num(r[b_name]):>14}{_pct(r['improvement_percent']):>14}")
+                lines.append(
+                    f"  {label:32}{_num(r[a_name]):>14}{_num(r[b_name]):>14}{_pct(r['improvement_percent']):>14}"
+                )
         comfort = self.comfort()
         if comfort:
             lines.append("")

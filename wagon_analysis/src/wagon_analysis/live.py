@@ -7,7 +7,7 @@
         c.wait_idle(quiet=3.0)      # until the runs are over
     frames = c.to_dataframes()      # topic -> DataFrame (the last run), as read_bag() gives them
 
-QoS: the nodes offer every topic reliable, volatile, keep-last 100 (wagon_ros/src/topics.rs). The
+QoS: the nodes offer every topic reliable, volatile, keep-last 100 (``names.TOPIC_DEPTH``). The
 collector subscribes reliable and volatile with a much deeper keep-last history (``depth``, default
 100 000 messages per topic), so that in lockstep the plant's samples wait in the reader's history
 while Python is busy, and none is lost. A volatile subscription only hears what is published after it
@@ -37,18 +37,17 @@ import numpy as np
 import pandas as pd
 
 from .bag import FrameBuilder, flatten, frame_from_blocks, message_time
+from .names import TOPICS, WAGON_STATE
 
-# topic -> (module, class): the project's topics (DESIGN.md section 4).
-WAGON_TOPICS = {
-    "/clock": ("rosgraph_msgs.msg", "Clock"),
-    "/track/irregularity": ("sensor_msgs.msg", "JointState"),
-    "/wagon/state": ("sensor_msgs.msg", "JointState"),
-    "/coach/accelerometer": ("sensor_msgs.msg", "Imu"),
-    "/bogie/accelerometer": ("sensor_msgs.msg", "Imu"),
-    "/actuator/force_command": ("geometry_msgs.msg", "WrenchStamped"),
-    "/actuator/force": ("geometry_msgs.msg", "WrenchStamped"),
-    "/ride/comfort": ("diagnostic_msgs.msg", "DiagnosticArray"),
-}
+
+def _python_class(type_name: str) -> tuple[str, str]:
+    """(module, class) of a ROS type name: ``sensor_msgs/msg/Imu`` -> ``("sensor_msgs.msg", "Imu")``."""
+    package, _, name = type_name.rpartition("/")
+    return package.replace("/", "."), name
+
+
+# topic -> (module, class): the project's topics (DESIGN.md section 4, wagon_analysis.names).
+WAGON_TOPICS = {topic: _python_class(type_name) for topic, type_name in TOPICS.items()}
 
 DEFAULT_DEPTH = 100_000
 
@@ -129,7 +128,7 @@ class Collector:
 
     # ---- lifecycle
 
-    def start(self) -> "Collector":
+    def start(self) -> Collector:
         import importlib
 
         import rclpy
@@ -248,8 +247,8 @@ class Collector:
     def _reference(self):
         """The topic whose stamp sequences define the runs: /wagon/state, else the topic with the
         most of them."""
-        if "/wagon/state" in self._data and self._data["/wagon/state"].segments:
-            return "/wagon/state"
+        if WAGON_STATE in self._data and self._data[WAGON_STATE].segments:
+            return WAGON_STATE
         return max(self._data, key=lambda t: len(self._data[t].segments))
 
     def _segments_of_run(self, run: int) -> dict:
@@ -340,7 +339,7 @@ class Collector:
         """:meth:`to_dataframes` of every run seen."""
         return [self.to_dataframes(i) for i in range(self.runs())]
 
-    def missing_stamps(self, topic: str = "/wagon/state", run: int = -1, period_ns: int | None = None,
+    def missing_stamps(self, topic: str = WAGON_STATE, run: int = -1, period_ns: int | None = None,
                        since_ns: int | None = None) -> list[int]:
         """Stamps (ns) absent from ``topic`` in ``run`` from its first message (or ``since_ns``,
         e.g. 0 for a run that starts at t = 0) to its last, on the grid of ``period_ns`` (default

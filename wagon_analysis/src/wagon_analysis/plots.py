@@ -14,12 +14,13 @@ import matplotlib
 
 matplotlib.use("Agg")  # files only; no display needed
 
-import matplotlib.mlab as mlab  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.mlab as mlab
+import matplotlib.pyplot as plt
+import numpy as np
 
-from .bag import bag_info, read_bag  # noqa: E402
-from .compare import ACCELEROMETER, BODIES, STATE, series  # noqa: E402
+from .bag import bag_info, read_bag
+from .compare import ACCELEROMETER, BODIES, STATE, series
+from .names import COACH
 
 QUANTITIES = {
     "displacement": ("displacement", "m"),
@@ -45,7 +46,7 @@ def plot_quantity(runs: dict, quantity: str, path, title_prefix: str = "") -> Pa
     """One PNG: ``quantity`` of the coach (top) and the bogie (bottom) against sim time, one line per run."""
     label, unit = QUANTITIES[quantity]
     fig, axes = plt.subplots(len(BODIES), 1, figsize=(10, 7), sharex=True)
-    for ax, body in zip(axes, BODIES):
+    for ax, body in zip(axes, BODIES, strict=True):
         for name, frames in runs.items():
             s = series(frames, body, quantity)
             ax.plot(s.index.to_numpy(), s.to_numpy(), label=name, linewidth=0.8)
@@ -64,7 +65,7 @@ def plot_quantity(runs: dict, quantity: str, path, title_prefix: str = "") -> Pa
 def coach_acceleration_psd(frames, nfft: int = 4096):
     """(frequencies in Hz, PSD in (m/s²)²/Hz) of the coach acceleration: Welch's method with a
     Hann window and half overlap (``matplotlib.mlab.psd``)."""
-    s = series(frames, "coach", "acceleration")
+    s = series(frames, COACH, "acceleration")
     t = s.index.to_numpy()
     if len(t) < 2:
         raise ValueError("too few coach acceleration samples for a PSD")
