@@ -26,11 +26,13 @@ use ride_comfort::report::TraceCsv;
 use serde_yaml::{Mapping, Value};
 use wagon_bag::analyze::{Assembler, BagRun, RunData, RunInfo, Signal};
 use wagon_bag::{BagWriter, TopicId, TopicSpec, WriterOptions};
+use wagon_msgs::topics;
+use wagon_msgs::topics::TopicInfo;
 use wagon_plant::BODY_NAMES;
 use wagon_ros::node::WagonNode;
+use wagon_ros::qos::TopicQos;
 use wagon_ros::raw::{RawMessage, RawSubscription};
-use wagon_ros::topics::TopicInfo;
-use wagon_ros::{context_from_env, topics, RosArgs};
+use wagon_ros::{context_from_env, RosArgs};
 
 use crate::scenario::{RunConfig, Scenario};
 

@@ -1,6 +1,6 @@
 //! `wagon simulate --bag DIR`: the bag `wagon run` would record, written from the in-process run.
 //!
-//! Every topic of a run, each message encoded as the nodes encode it (`wagon_ros::wire`, CDR) in
+//! Every topic of a run, each message encoded as the nodes encode it (`wagon_msgs::wire`, CDR) in
 //! the order the nodes publish a step (`/clock`, `/coach/accelerometer`, `/wagon/state`,
 //! `/bogie/accelerometer`, `/actuator/force`, then the answers `/track/irregularity` and
 //! `/actuator/force_command`, and `/ride/comfort` once per sim second), so `wagon_bag analyze`
@@ -12,10 +12,10 @@ use std::path::{Path, PathBuf};
 
 use ride_comfort::PeriodicComfort;
 use wagon_bag::{BagWriter, Compression, TopicId, TopicSpec, WriterOptions};
+use wagon_msgs::msg::Time;
+use wagon_msgs::topics::{self, TopicInfo, BODY_NAMES};
+use wagon_msgs::wire;
 use wagon_plant::{Coupling, BOGIE, COACH};
-use wagon_ros::msg::Time;
-use wagon_ros::topics::{self, TopicInfo, BODY_NAMES};
-use wagon_ros::wire;
 
 use crate::run::{bag_dir, run_info};
 use crate::scenario::Scenario;
@@ -81,7 +81,7 @@ pub fn write_bag(
         let mut messages: Vec<(&str, Vec<u8>)> = vec![
             (
                 topics::CLOCK.name,
-                wagon_ros::raw::serialize(&wagon_ros::msg::Clock { clock: stamp })
+                wagon_ros::raw::serialize(&wagon_msgs::msg::Clock { clock: stamp })
                     .map_err(encode)?,
             ),
             (

@@ -405,7 +405,7 @@ fn the_python_readers_decode_every_message_as_the_nodes_published_it() {
     // Every message against the samples of `wagon simulate --trace-csv` for the same run.
     let (header, want) = columns(&p.simulated_csv("pid"));
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
-    let bodies = wagon_ros::topics::BODY_NAMES;
+    let bodies = wagon_msgs::topics::BODY_NAMES;
     let text = std::fs::read_to_string(&values).unwrap();
     let mut seen: BTreeMap<String, u64> = BTreeMap::new();
     for line in text.lines() {
@@ -554,7 +554,7 @@ fn no_record_gives_the_same_table_and_samples_without_a_bag() {
 #[test]
 fn ride_comfort_at_the_end_equals_analyze_of_the_bag() {
     require_netns!();
-    use wagon_ros::msg::DiagnosticArray;
+    use wagon_msgs::msg::DiagnosticArray;
     let p = paper();
     for run in ["passive", "pid"] {
         let bag_path = p.bag(run);
@@ -567,7 +567,7 @@ fn ride_comfort_at_the_end_equals_analyze_of_the_bag() {
             .messages_with(options)
             .map(|m| {
                 let m: DiagnosticArray = wagon_ros::raw::deserialize(&m.unwrap().data).unwrap();
-                wagon_ros::wire::parse_ride_comfort(&m).unwrap()
+                wagon_msgs::wire::parse_ride_comfort(&m).unwrap()
             })
             .collect();
         let stamps: Vec<u64> = published.iter().map(|(s, _)| *s).collect();

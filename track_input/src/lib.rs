@@ -61,4 +61,4 @@ pub use track::Track;
 /// Names of the four wheels, in the order of every per-wheel array of this crate (and of the
 /// `/track/irregularity` JointState): leading axle left, leading axle right, trailing axle
 /// left, trailing axle right.
-pub const WHEEL_NAMES: [&str; 4] = ["wheel_11", "wheel_12", "wheel_21", "wheel_22"];
+pub use wagon_plant::WHEEL_NAMES;

@@ -5,8 +5,8 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use wagon_bag::{BagWriter, Compression, TopicSpec, WriterOptions};
-use wagon_ros::msg::Time;
-use wagon_ros::{topics, wire};
+use wagon_msgs::msg::Time;
+use wagon_msgs::{topics, wire};
 
 const MESSAGES: u64 = 10_000;
 

@@ -8,7 +8,7 @@
 use std::time::{Duration, Instant};
 
 use clap::Parser;
-use wagon_ros::msg::{Clock, Time};
+use wagon_msgs::msg::{Clock, Time};
 use wagon_ros::raw::{discover_topics, serialize, RawPublisher};
 use wagon_ros::ros2_client::qos::{Durability, History, WhenFull};
 use wagon_ros::ros2_client::QosProfile;

@@ -3,7 +3,7 @@
 //! A bag of this project's topics (`/wagon/state`, `/coach/accelerometer`, `/bogie/accelerometer`,
 //! `/actuator/force`, `/actuator/force_command`, `/track/irregularity`; as `wagon run` records them,
 //! or as `ros2 bag record` does) is decoded with the message structs of `wagon_ros` and the same
-//! parsers the nodes use (`wagon_ros::wire`), its samples are aligned by their header stamps (sim
+//! parsers the nodes use (`wagon_msgs::wire`), its samples are aligned by their header stamps (sim
 //! time, one row per control step), and the figures are those of `ride_comfort::report` — the ones
 //! `wagon simulate` prints, computed by the same code from the same series. So for a run recorded
 //! by `wagon run`, `analyze` gives `wagon simulate`'s numbers bit for bit.
@@ -42,11 +42,11 @@ use ride_comfort::report::{
 };
 use ride_comfort::{ComfortError, RunningComfort, WindowComfort};
 use serde_json::json;
+use wagon_msgs::msg::{Imu, JointState, WrenchStamped};
+use wagon_msgs::topics::{self, TopicInfo, BODY_NAMES};
+use wagon_msgs::wire;
 use wagon_plant::{BOGIE, COACH};
 use wagon_plot::{PlotError, RunSeries};
-use wagon_ros::msg::{Imu, JointState, WrenchStamped};
-use wagon_ros::topics::{self, TopicInfo, BODY_NAMES};
-use wagon_ros::wire;
 
 use crate::{Bag, BagError, ReadOptions};
 
@@ -236,7 +236,7 @@ fn decode_stamp(signal: Signal, data: &[u8]) -> std::result::Result<u64, String>
             u32::from_be_bytes(body[4..].try_into().expect("4 bytes")),
         ),
     };
-    let header = wagon_ros::msg::Header::new(wagon_ros::msg::Time { sec, nanosec }, "");
+    let header = wagon_msgs::msg::Header::new(wagon_msgs::msg::Time { sec, nanosec }, "");
     wire::stamp_ns(name, &header).map_err(|e| e.to_string())
 }
 

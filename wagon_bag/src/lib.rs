@@ -21,7 +21,7 @@
 //! use wagon_bag::{Bag, BagWriter, TopicSpec, WriterOptions};
 //!
 //! let mut w = BagWriter::create("runs/passive", WriterOptions::default())?;
-//! let state = w.add_topic(TopicSpec::wagon(&wagon_ros::topics::WAGON_STATE.info()))?;
+//! let state = w.add_topic(TopicSpec::wagon(&wagon_msgs::topics::WAGON_STATE.info()))?;
 //! # let cdr = vec![0u8, 1, 0, 0];
 //! w.write(state, 1_000, 1_000, &cdr)?; // receive time, send time, CDR bytes as received
 //! w.finish()?;

@@ -30,13 +30,14 @@ use std::time::{Duration, Instant};
 
 use futures::FutureExt;
 use smol::Timer;
-use wagon_ros::msg::{Clock, Time};
+use wagon_msgs::msg::{Clock, Time};
+use wagon_msgs::topics;
 use wagon_ros::node::WagonNode;
 use wagon_ros::raw::{discover_topics, system_now_ns, OfferedQos, QosHistory, RawPublisher};
 use wagon_ros::raw::{QosDurability, QosLiveliness, QosReliability, RmwDuration};
 use wagon_ros::ros2_client::qos::{Reliability, WhenFull};
 use wagon_ros::ros2_client::QosProfile;
-use wagon_ros::{context_from_env, topics, RosArgs};
+use wagon_ros::{context_from_env, RosArgs};
 
 use crate::cli::{non_negative, positive};
 use crate::qos::{Durability, History, Liveliness};
@@ -153,7 +154,7 @@ pub fn playback_qos(offers: &[Qos]) -> QosProfile {
     match profile.reliability {
         // Wait for window space as the wagon nodes do, rather than drop a message.
         Reliability::Reliable { .. } => {
-            profile.reliability_reliable(WhenFull::Wait(topics::PUBLISH_WAIT))
+            profile.reliability_reliable(WhenFull::Wait(wagon_ros::qos::PUBLISH_WAIT))
         }
         Reliability::BestEffort => profile,
     }

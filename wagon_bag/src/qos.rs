@@ -93,7 +93,7 @@ pub struct Qos {
 
 impl Qos {
     /// Keep last `depth`, reliable, volatile, automatic liveliness, infinite deadline, lifespan and
-    /// lease: the QoS of every wagon topic (`wagon_ros::topics::reliable_qos`).
+    /// lease: the QoS of every wagon topic (`wagon_ros::qos::reliable_qos`).
     pub fn reliable_volatile(depth: u64) -> Qos {
         Qos {
             history: History::KeepLast,
@@ -462,7 +462,7 @@ mod tests {
 
     #[test]
     fn from_wagon_topic_qos() {
-        let q = Qos::from(&wagon_ros::topics::reliable_qos(100));
+        let q = Qos::from(&wagon_ros::qos::reliable_qos(100));
         assert_eq!(q, Qos::reliable_volatile(100));
     }
 

@@ -23,7 +23,7 @@
 //!   500 B per small message, measured: 17 MB for 34 000 messages), so a deeper history costs
 //!   memory on long recordings (at 1 000 000, up to ~0.5 GB per busy topic). `KeepAll` is not
 //!   used: without resource limits RustDDS caps it at 64 samples.
-//! * Written with [`BagWriter`]: schema from [`wagon_ros::msg::ros2msg_definition`] when the type
+//! * Written with [`BagWriter`]: schema from [`wagon_msgs::msg::ros2msg_definition`] when the type
 //!   is known (else an empty schema, as rosbag2 writes for a type it has no definition of), the
 //!   offered QoS profiles (as rosbag2 v9 records them: [`crate::qos`]), the type hash the
 //!   publishers announce (else [`crate::known_type_hash`]), log time = when DDS received the
@@ -42,12 +42,13 @@ use std::time::{Duration, Instant};
 
 use futures::{FutureExt, StreamExt};
 use smol::Timer;
+use wagon_msgs::topics;
 use wagon_ros::node::WagonNode;
 use wagon_ros::raw::{adapt_request_to_offers, discover_topics, DiscoveredTopic, RawMessage};
 use wagon_ros::raw::{OfferedQos, QosDurability, QosReliability, RawSubscription};
 use wagon_ros::ros2_client::qos::{Durability, Reliability};
 use wagon_ros::ros2_client::QosProfile;
-use wagon_ros::{context_from_env, topics, RosArgs};
+use wagon_ros::{context_from_env, RosArgs};
 
 use crate::cli::{non_negative, positive};
 use crate::metadata::BagMetadata;
@@ -266,7 +267,7 @@ fn describe(q: &QosProfile) -> &'static str {
 fn keep(
     writer: &mut BagWriter,
     continuity: &mut Continuity,
-    throttle: &mut wagon_ros::faults::Throttle,
+    throttle: &mut wagon_msgs::faults::Throttle,
     id: TopicId,
     m: &RawMessage,
 ) -> Result<(), Box<dyn Error>> {
@@ -299,7 +300,7 @@ fn message_times(m: &RawMessage) -> (u64, u64) {
 
 /// The topic spec rosbag2 would write for a discovered topic.
 pub fn topic_spec(topic: &DiscoveredTopic) -> TopicSpec {
-    let definition = wagon_ros::msg::ros2msg_definition(&topic.type_name).unwrap_or_default();
+    let definition = wagon_msgs::msg::ros2msg_definition(&topic.type_name).unwrap_or_default();
     let qos: Vec<Qos> = topic.offered_qos().iter().map(Qos::from).collect();
     let spec = TopicSpec::new(&topic.name, &topic.type_name, definition).with_qos(qos);
     match topic.type_hash() {
@@ -379,7 +380,7 @@ pub fn run(args: &RecordArgs, ros_args: &RosArgs) -> Result<RecordSummary, Box<d
     let mut recorded: BTreeMap<String, (TopicId, Recorded)> = BTreeMap::new();
     let mut refused: BTreeSet<(String, String)> = BTreeSet::new();
     let mut continuity = Continuity::default();
-    let mut throttle = wagon_ros::faults::Throttle::default();
+    let mut throttle = wagon_msgs::faults::Throttle::default();
     let poll = Duration::from_millis(args.polling_interval.max(1));
     let started = Instant::now();
     let deadline = args

@@ -469,7 +469,7 @@ mod tests {
             let def = if *name == "std_msgs/msg/String" {
                 "string data\n".to_string()
             } else {
-                wagon_ros::msg::ros2msg_definition(name).unwrap()
+                wagon_msgs::msg::ros2msg_definition(name).unwrap()
             };
             assert_eq!(rihs01_from_ros2msg(name, &def).unwrap(), *hash, "{name}");
         }
@@ -565,7 +565,7 @@ mod tests {
         );
         let sections = split_ros2msg(
             "geometry_msgs/msg/WrenchStamped",
-            &wagon_ros::msg::ros2msg_definition("geometry_msgs/msg/WrenchStamped").unwrap(),
+            &wagon_msgs::msg::ros2msg_definition("geometry_msgs/msg/WrenchStamped").unwrap(),
         );
         assert_eq!(
             sections.keys().collect::<Vec<_>>(),

@@ -160,18 +160,18 @@ impl TopicSpec {
     }
 
     /// A topic of message type `M` with the given offered QoS.
-    pub fn for_message<M: wagon_ros::RosMessage>(
+    pub fn for_message<M: wagon_msgs::RosMessage>(
         name: impl Into<String>,
         qos: &[Qos],
     ) -> TopicSpec {
         TopicSpec::new(name, M::TYPE_NAME, M::full_definition()).with_qos(qos.to_vec())
     }
 
-    /// A wagon topic (`wagon_ros::topics`): its type's full definition and hash, and the QoS its
+    /// A wagon topic (`wagon_msgs::topics`): its type's full definition and hash, and the QoS its
     /// publishers offer (reliable, volatile, keep last with the topic's depth).
-    pub fn wagon(info: &wagon_ros::topics::TopicInfo) -> TopicSpec {
+    pub fn wagon(info: &wagon_msgs::topics::TopicInfo) -> TopicSpec {
         TopicSpec::new(info.name, info.type_name, info.definition())
-            .with_qos(vec![Qos::from(&info.qos())])
+            .with_qos(vec![Qos::reliable_volatile(info.depth as u64)])
     }
 
     pub fn with_qos(mut self, qos: Vec<Qos>) -> TopicSpec {

@@ -12,10 +12,10 @@ use std::process::Command;
 use ride_comfort::report::{improvements, table, BodySignals, RunFigures, TraceCsv, TraceRow};
 use wagon_bag::analyze::{analyze_bags, analyze_to, AnalyzeArgs, AnalyzeError, BagRun, RunInfo};
 use wagon_bag::{BagWriter, TopicSpec, WriterOptions};
-use wagon_ros::msg::{Clock, Time};
+use wagon_msgs::msg::{Clock, Time};
+use wagon_msgs::topics::{self, BODY_NAMES};
+use wagon_msgs::wire;
 use wagon_ros::raw::serialize;
-use wagon_ros::topics::{self, BODY_NAMES};
-use wagon_ros::wire;
 
 const PERIOD_NS: u64 = 1_000_000;
 const STEPS: u64 = 3000;

@@ -600,7 +600,7 @@ fn damaged_bags_through_the_command_say_which_file_and_never_panic() {
     add_sample_topics(&mut w);
     let bogie = w
         .add_topic(wagon_bag::TopicSpec::wagon(
-            &wagon_ros::topics::BOGIE_ACCELEROMETER.info(),
+            &wagon_msgs::topics::BOGIE_ACCELEROMETER.info(),
         ))
         .unwrap();
     for k in 0..400 {

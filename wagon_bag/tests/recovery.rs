@@ -79,7 +79,7 @@ fn killed_mid_chunk(compression: Compression) {
     );
     assert_eq!(
         clock.definition,
-        wagon_ros::msg::ros2msg_definition("rosgraph_msgs/msg/Clock").unwrap()
+        wagon_msgs::msg::ros2msg_definition("rosgraph_msgs/msg/Clock").unwrap()
     );
 }
 

@@ -54,7 +54,7 @@ fn check_round_trip(compression: Compression, chunk_size: u64) {
     assert_eq!(state.definition_encoding, "ros2msg");
     assert_eq!(
         state.definition,
-        wagon_ros::msg::ros2msg_definition("sensor_msgs/msg/JointState").unwrap()
+        wagon_msgs::msg::ros2msg_definition("sensor_msgs/msg/JointState").unwrap()
     );
     assert_eq!(
         state.type_description_hash,
@@ -191,10 +191,10 @@ fn topics_added_twice() {
     let tmp = tempfile::tempdir().unwrap();
     let mut w = BagWriter::create(tmp.path().join("b"), WriterOptions::default()).unwrap();
     let a = w
-        .add_topic(TopicSpec::wagon(&wagon_ros::topics::CLOCK.info()))
+        .add_topic(TopicSpec::wagon(&wagon_msgs::topics::CLOCK.info()))
         .unwrap();
     let b = w
-        .add_topic(TopicSpec::wagon(&wagon_ros::topics::CLOCK.info()))
+        .add_topic(TopicSpec::wagon(&wagon_msgs::topics::CLOCK.info()))
         .unwrap();
     assert_eq!(a, b);
     let e = w
@@ -243,11 +243,11 @@ fn metadata_yaml_is_what_rosbag2_writes() {
     )
     .unwrap();
     let id = w
-        .add_topic(TopicSpec::wagon(&wagon_ros::topics::CLOCK.info()))
+        .add_topic(TopicSpec::wagon(&wagon_msgs::topics::CLOCK.info()))
         .unwrap();
-    w.write(id, 1_000, 900, &cdr(&wagon_ros::msg::Clock::default()))
+    w.write(id, 1_000, 900, &cdr(&wagon_msgs::msg::Clock::default()))
         .unwrap();
-    w.write(id, 3_000, 2_900, &cdr(&wagon_ros::msg::Clock::default()))
+    w.write(id, 3_000, 2_900, &cdr(&wagon_msgs::msg::Clock::default()))
         .unwrap();
     w.finish().unwrap();
     let text = std::fs::read_to_string(dir.join("metadata.yaml")).unwrap();
@@ -350,9 +350,9 @@ fn slow_topics_reach_the_file_by_time() {
     )
     .unwrap();
     let id = w
-        .add_topic(TopicSpec::wagon(&wagon_ros::topics::CLOCK.info()))
+        .add_topic(TopicSpec::wagon(&wagon_msgs::topics::CLOCK.info()))
         .unwrap();
-    let data = cdr(&wagon_ros::msg::Clock::default());
+    let data = cdr(&wagon_msgs::msg::Clock::default());
     w.write(id, 1, 1, &data).unwrap();
     assert_eq!(w.flushed_message_count(), 0);
     assert!(!w.flush_if_due().unwrap());
@@ -387,7 +387,7 @@ fn several_files_merge_in_time_order() {
             id,
             log_time(k) + 500,
             log_time(k),
-            &cdr(&wagon_ros::msg::Clock::default()),
+            &cdr(&wagon_msgs::msg::Clock::default()),
         )
         .unwrap();
     }

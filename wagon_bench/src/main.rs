@@ -61,6 +61,7 @@ fn parse(rest: &[String]) -> Result<Args, String> {
 }
 
 /// CPU time of this process, s (all threads; the work here runs on one).
+#[allow(unsafe_code)] // one libc call; std has no process CPU clock
 fn cpu_seconds() -> f64 {
     let mut t = libc::timespec {
         tv_sec: 0,

@@ -33,6 +33,10 @@ pub const BODY_NAMES: [&str; BODY_COUNT] = [
     "coach", "bogie", "wheel_11", "wheel_12", "wheel_21", "wheel_22",
 ];
 
+/// Names of the wheels, in the order of every per-wheel array (rail heights, the wheels' states).
+pub const WHEEL_NAMES: [&str; WHEEL_COUNT] =
+    [BODY_NAMES[2], BODY_NAMES[3], BODY_NAMES[4], BODY_NAMES[5]];
+
 /// Index of the coach in [`BODY_NAMES`] and in every per-body array.
 pub const COACH: usize = 0;
 /// Index of the bogie frame in [`BODY_NAMES`] and in every per-body array.

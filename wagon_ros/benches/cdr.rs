@@ -1,13 +1,13 @@
-//! CDR encode and decode of the wagon's messages as the nodes do it (`wagon_ros::wire` builds and
+//! CDR encode and decode of the wagon's messages as the nodes do it (`wagon_msgs::wire` builds and
 //! parses the standard messages, `wagon_ros::raw` serializes them with the CDR of ros2-client):
 //! `/wagon/state` (JointState, 6 bodies) and `/coach/accelerometer` (Imu).
 
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use wagon_ros::msg::{Imu, JointState, Time};
+use wagon_msgs::msg::{Imu, JointState, Time};
+use wagon_msgs::wire;
 use wagon_ros::raw::{deserialize, serialize};
-use wagon_ros::wire;
 
 const X: [f64; 6] = [0.01, 0.02, 0.03, 0.04, 0.05, 0.06];
 const V: [f64; 6] = [0.1, -0.2, 0.3, -0.4, 0.5, -0.6];

@@ -13,9 +13,10 @@ use std::task::{Context, Poll, Waker};
 use futures::StreamExt;
 use ros2_client::{Name, Node, Subscription};
 
-use crate::msg::{Clock, RosMessage, Time};
-use crate::topics::{clock_follow_qos, CLOCK};
+use crate::qos::{clock_follow_qos, TopicQos};
 use crate::Error;
+use wagon_msgs::msg::{Clock, Time};
+use wagon_msgs::topics::CLOCK;
 
 #[derive(Default)]
 struct State {
@@ -124,7 +125,11 @@ impl<F: Fn(Time) -> bool + Unpin> Future for WaitFor<F> {
 pub fn subscribe_clock(node: &mut Node, topic: &str) -> Result<Subscription<Clock>, Error> {
     let name = Name::parse(topic).map_err(|e| Error::Name(format!("{topic}: {e:?}")))?;
     let t = node
-        .create_topic(&name, Clock::message_type_name(), &CLOCK.qos())
+        .create_topic(
+            &name,
+            crate::qos::message_type_name::<Clock>(),
+            &CLOCK.qos(),
+        )
         .map_err(|e| Error::Dds(format!("topic {topic}: {e}")))?;
     node.create_subscription::<Clock>(&t, Some(clock_follow_qos()))
         .map_err(|e| Error::Dds(format!("subscription {topic}: {e}")))

@@ -1,23 +1,25 @@
-//! What every wagon node shares on ROS 2, written once.
+//! The wagon's ROS 2 layer on ros2-client and RustDDS, written once for every node.
 //!
-//! * [`msg`]: the standard messages (`rosgraph_msgs/Clock`, `std_msgs/Header`,
-//!   `sensor_msgs/JointState` and `Imu`, `geometry_msgs/WrenchStamped`,
-//!   `diagnostic_msgs/DiagnosticArray` and what they contain) as serde structs, with their
-//!   `.msg` texts and complete `ros2msg` definitions for MCAP schemas.
-//! * [`topics`]: topic names, types and QoS of DESIGN.md section 4; node names.
+//! The messages, topic names and wire checks are DDS-free, in `wagon_msgs`; this crate puts
+//! them on DDS:
+//!
+//! * [`qos`]: the DDS QoS of the wagon topics (docs/DESIGN.md section 4).
+//! * [`diagnostics`]: refused-input counts on `/diagnostics`.
 //! * [`context`]: a ros2-client `Context` that honours `ROS_DOMAIN_ID` and
 //!   `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` / `ROS_LOCALHOST_ONLY=1`.
 //! * [`ros_args`] and [`params`]: the standard `--ros-args` command line and rcl params files.
 //! * [`node`] and [`param_server`]: a node with declared, validated parameters served to
 //!   `ros2 param list/get/set/describe` and remapped topics.
 //! * [`clock`]: following `/clock` for `use_sim_time`.
+//! * [`raw`]: untyped, serialized publishers and subscriptions for the bag recorder and player.
 //!
 //! A node, in the style of ros2-client's examples (smol executor). It does not run
 //! ros2-client's `Node::spinner()`, which would announce `/clock` with the wrong type (see
 //! [`param_server`]); [`WagonNode::serve_parameters`] answers `ros2 param` instead:
 //!
 //! ```no_run
-//! use wagon_ros::{context_from_env, node::{ParamDecl, WagonNode}, topics, RosArgs};
+//! use wagon_msgs::{msg, topics};
+//! use wagon_ros::{context_from_env, node::{ParamDecl, WagonNode}, RosArgs};
 //!
 //! let args = RosArgs::from_env()?;
 //! let context = context_from_env()?;
@@ -30,29 +32,26 @@
 //! executor.spawn(follow).detach();
 //! smol::block_on(executor.run(async {
 //!     let t = clock.changed(None).await;
-//!     let header = wagon_ros::msg::Header::new(t, "coach");
-//!     let _ = command.async_publish(wagon_ros::msg::WrenchStamped::force_z(header, 0.0)).await;
+//!     let header = msg::Header::new(t, "coach");
+//!     let _ = command.async_publish(msg::WrenchStamped::force_z(header, 0.0)).await;
 //! }));
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 pub mod clock;
 pub mod context;
-pub mod faults;
-pub mod msg;
+pub mod diagnostics;
 pub mod node;
 pub mod param_server;
 pub mod params;
+pub mod qos;
 pub mod raw;
 pub mod ros_args;
 pub mod shutdown;
 pub mod testing;
-pub mod topics;
-pub mod wire;
 
 pub use clock::SimClock;
 pub use context::{context_from_env, ContextError, RosEnv};
-pub use msg::{RosMessage, Time};
 pub use node::{Allowed, ParamDecl, WagonNode};
 pub use param_server::ParamServer;
 pub use params::{ParamValue, ParamsFile};

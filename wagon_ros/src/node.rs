@@ -10,11 +10,12 @@ use ros2_client::{Context, Name, Node, NodeName, NodeOptions, Publisher, Subscri
 use crate::param_server::ParamServer;
 
 use crate::clock::SimClock;
-use crate::msg::RosMessage;
 use crate::params::ParamValue;
+use crate::qos::TopicQos;
 use crate::ros_args::RosArgs;
-use crate::topics::{TopicSpec, CLOCK};
 use crate::Error;
+use wagon_msgs::msg::RosMessage;
+use wagon_msgs::topics::{TopicSpec, CLOCK};
 
 /// A check on a parameter's value: `Err(reason)` refuses it (the reason reaches
 /// `ros2 param set`).
@@ -378,7 +379,7 @@ impl WagonNode {
         let resolved = self.resolve_topic(name);
         let n = Name::parse(&resolved).map_err(|e| Error::Name(format!("{resolved}: {e:?}")))?;
         self.node
-            .create_topic(&n, M::message_type_name(), &spec.qos())
+            .create_topic(&n, crate::qos::message_type_name::<M>(), &spec.qos())
             .map_err(|e| Error::Dds(format!("topic {resolved}: {e}")))
     }
 

@@ -28,7 +28,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
-use wagon_ros::msg::JointState;
+use wagon_msgs::msg::JointState;
 use wagon_ros::raw::{
     self, discover_topics, DiscoveredTopic, QosDurability, QosHistory, QosLiveliness,
     QosReliability, RawMessage, RawPublisher, RawSubscription, RmwDuration,

@@ -24,12 +24,13 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
-use wagon_ros::msg::{
+use wagon_msgs::msg::{
     Clock, DiagnosticArray, DiagnosticStatus, Header, Imu, JointState, KeyValue, Time,
     WrenchStamped,
 };
+use wagon_msgs::topics;
 use wagon_ros::ros2_client::{Context, Subscription};
-use wagon_ros::{topics, ParamDecl, RosArgs, RosEnv, WagonNode};
+use wagon_ros::{ParamDecl, RosArgs, RosEnv, WagonNode};
 
 /// One DDS scenario at a time: they share topic names and the two cores.
 static SERIAL: Mutex<()> = Mutex::new(());
@@ -269,7 +270,7 @@ fn rust_publishers_reach_rclpy() {
 }
 
 /// Takes from `sub` until a message arrives or `deadline`.
-fn take_until<M: wagon_ros::RosMessage>(sub: &Subscription<M>, deadline: Instant) -> Option<M> {
+fn take_until<M: wagon_msgs::RosMessage>(sub: &Subscription<M>, deadline: Instant) -> Option<M> {
     while Instant::now() < deadline {
         if let Ok(Some((m, _))) = sub.take() {
             return Some(m);

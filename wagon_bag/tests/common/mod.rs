@@ -5,12 +5,12 @@
 use std::path::{Path, PathBuf};
 
 use wagon_bag::{BagWriter, Compression, TopicId, TopicSpec, WriterOptions};
-use wagon_ros::msg::{
+use wagon_msgs::msg::{
     Clock, DiagnosticArray, DiagnosticStatus, Header, Imu, JointState, KeyValue, Time,
     WrenchStamped,
 };
+use wagon_msgs::topics;
 use wagon_ros::ros2_client::dds::rustdds::{no_key::SerializerAdapter, CDRSerializerAdapter};
-use wagon_ros::topics;
 
 /// The serialized payload a subscriber receives from ros2-client: the CDR little-endian
 /// encapsulation header (00 01 00 00), then RustDDS's CDR serialization.

@@ -166,7 +166,7 @@ pub fn std_string(data: &[u8]) -> String {
 
 /// The frame id of a sensor_msgs/JointState message.
 pub fn joint_state_frame(data: &[u8]) -> String {
-    wagon_ros::raw::deserialize::<wagon_ros::msg::JointState>(data)
+    wagon_ros::raw::deserialize::<wagon_msgs::msg::JointState>(data)
         .unwrap_or_else(|e| panic!("not a sensor_msgs/JointState: {e}"))
         .header
         .frame_id

@@ -254,35 +254,6 @@ impl Faults {
             status: vec![self.status()],
         }
     }
-
-    /// Publishes [`Faults::message`], stamped with the system time, once.
-    pub async fn publish(
-        &self,
-        publisher: &ros2_client::Publisher<DiagnosticArray>,
-    ) -> Result<(), String> {
-        publisher
-            .async_publish(self.message(wall_time()))
-            .await
-            .map_err(|e| format!("cannot publish /diagnostics: {e:?}"))
-    }
-
-    /// [`Faults::publish`] now and then once per second of wall time; runs until dropped (spawn
-    /// it on the node's executor).
-    pub fn publish_every(
-        &self,
-        publisher: Arc<ros2_client::Publisher<DiagnosticArray>>,
-    ) -> impl std::future::Future<Output = ()> + Send + 'static {
-        let this = self.clone();
-        async move {
-            let mut failed = Throttle::default();
-            loop {
-                if let Err(e) = this.publish(&publisher).await {
-                    failed.warn("publish", e);
-                }
-                smol::Timer::after(Duration::from_secs(1)).await;
-            }
-        }
-    }
 }
 
 /// The system time as a ROS time.

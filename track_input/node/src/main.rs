@@ -28,11 +28,12 @@ use futures::StreamExt;
 use serde_yaml::{Mapping, Value};
 use smol::future::FutureExt;
 use track_input::{Track, TrackConfig};
-use wagon_ros::faults::{Faults, Reason, Throttle};
-use wagon_ros::msg::{Clock, Header, JointState, Time};
+use wagon_msgs::faults::{Faults, Reason, Throttle};
+use wagon_msgs::msg::{Clock, Header, JointState, Time};
+use wagon_msgs::{topics, wire};
 use wagon_ros::ros2_client::{Publisher, Subscription};
 use wagon_ros::{
-    context_from_env, topics, wire, Allowed, ParamDecl, ParamServer, ParamValue, RosArgs, WagonNode,
+    context_from_env, Allowed, ParamDecl, ParamServer, ParamValue, RosArgs, WagonNode,
 };
 
 /// The values of `kind`.
@@ -447,7 +448,9 @@ fn run() -> Result<(), Box<dyn Error>> {
 
     let executor = smol::Executor::new();
     executor.spawn(node.serve_parameters()?).detach();
-    executor.spawn(faults.publish_every(diagnostics)).detach();
+    executor
+        .spawn(wagon_ros::diagnostics::publish_every(&faults, diagnostics))
+        .detach();
     let answering = answer_clock(clock, irregularity, node.params().clone(), current, faults);
     smol::block_on(executor.run(answering.or(shutdown)));
     log::info!("{}: shutting down", node.fully_qualified_name());

@@ -20,10 +20,11 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use track_input::TrackConfig;
+use wagon_msgs::msg::{Clock, JointState, Time};
+use wagon_msgs::{topics, wire};
 use wagon_plant::seconds;
-use wagon_ros::msg::{Clock, JointState, Time};
 use wagon_ros::ros2_client::{Context, Publisher, Subscription};
-use wagon_ros::{testing, topics, wire, RosArgs, RosEnv, WagonNode};
+use wagon_ros::{testing, RosArgs, RosEnv, WagonNode};
 
 /// The DDS domain of these tests (the node gets it through `ROS_DOMAIN_ID`).
 const DOMAIN: u16 = 41;

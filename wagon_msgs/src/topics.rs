@@ -1,43 +1,17 @@
-//! Topic names, types and QoS of the wagon nodes (DESIGN.md section 4), and node names.
+//! Topic names, types and history depths of the wagon nodes (docs/DESIGN.md section 4), the
+//! body and wheel names of their JointStates, and node names.
 //!
-//! QoS of every topic: reliable, volatile, keep-last with an explicit depth
-//! ([`TOPIC_DEPTH`]). A reliable volatile writer is matched by every subscriber: stock rclpy
-//! (`create_subscription(..., 10)`: reliable, depth 10), `ros2 topic echo`, `ros2 bag record`,
-//! and rclpy's `use_sim_time` clock subscription (best effort, depth 1).
+//! Every topic is reliable, volatile, keep-last with an explicit depth ([`TOPIC_DEPTH`]); the
+//! DDS QoS profile built from that is `wagon_ros::qos`, and the bag's record of it is
+//! `wagon_bag::Qos::wagon_topic`.
 
 use std::marker::PhantomData;
-use std::time::Duration;
-
-use ros2_client::qos::{Durability, History, WhenFull};
-use ros2_client::QosProfile;
 
 use crate::msg::{Clock, DiagnosticArray, Imu, JointState, RosMessage, WrenchStamped};
 
 /// History depth of every wagon topic (writers and readers). Generous, so that a recorder or
 /// a slow peer does not lose samples at 1 kHz publishing.
 pub const TOPIC_DEPTH: usize = 100;
-
-/// How long a reliable `publish` may wait for a full send window before it fails with
-/// `WouldBlock`.
-pub const PUBLISH_WAIT: Duration = Duration::from_secs(2);
-
-/// The QoS of the wagon topics with history `depth`: reliable (publishers wait up to
-/// [`PUBLISH_WAIT`] for window space), volatile, keep-last `depth`.
-pub fn reliable_qos(depth: usize) -> QosProfile {
-    QosProfile::publisher_default()
-        .reliability_reliable(WhenFull::Wait(PUBLISH_WAIT))
-        .durability(Durability::Volatile)
-        .history(History::KeepLast { depth })
-}
-
-/// The QoS a node uses to *follow* `/clock` (as rclpy's `TimeSource`: best effort, keep last
-/// 1): it matches reliable and best-effort clock publishers alike and only keeps the latest.
-pub fn clock_follow_qos() -> QosProfile {
-    QosProfile::subscription_default()
-        .reliability_best_effort()
-        .durability(Durability::Volatile)
-        .history(History::KeepLast { depth: 1 })
-}
 
 /// A topic of message type `M`.
 #[derive(Debug)]
@@ -76,11 +50,6 @@ impl<M: RosMessage> TopicSpec<M> {
         M::TYPE_NAME
     }
 
-    /// The topic's QoS ([`reliable_qos`] with its depth).
-    pub fn qos(&self) -> QosProfile {
-        reliable_qos(self.depth)
-    }
-
     /// Name, type and depth without the type parameter.
     pub const fn info(&self) -> TopicInfo {
         TopicInfo {
@@ -100,10 +69,6 @@ pub struct TopicInfo {
 }
 
 impl TopicInfo {
-    pub fn qos(&self) -> QosProfile {
-        reliable_qos(self.depth)
-    }
-
     /// The complete `ros2msg` definition of the topic's type.
     pub fn definition(&self) -> String {
         crate::msg::ros2msg_definition(self.type_name).expect("known type")
@@ -149,17 +114,11 @@ pub fn topic_info(name: &str) -> Option<TopicInfo> {
     ALL_TOPICS.iter().copied().find(|t| t.name == name)
 }
 
-// The names are the wire contract, so they are spelled here; wagon_plant::BODY_NAMES and
-// track_input::WHEEL_NAMES (the physics side, which cannot depend on this crate's nodes' crate
-// without a cycle) are checked equal to them by the node crates' tests.
-/// Wheel names, in the order of DESIGN.md (x3..x6), as used in `JointState.name`.
-pub const WHEEL_NAMES: [&str; 4] = ["wheel_11", "wheel_12", "wheel_21", "wheel_22"];
-/// Body names of `/wagon/state`: coach, bogie, then the wheels.
-pub const BODY_NAMES: [&str; 6] = [
-    "coach", "bogie", "wheel_11", "wheel_12", "wheel_21", "wheel_22",
-];
+/// Body names of `/wagon/state` (coach, bogie, then the wheels) and wheel names of
+/// `/track/irregularity`, in the model's state order: the model's own names are the wire contract.
+pub use wagon_plant::{BODY_NAMES, WHEEL_NAMES};
 
-/// Default node names (DESIGN.md section 3).
+/// Default node names (docs/DESIGN.md section 3).
 pub mod node_names {
     pub const TRACK_INPUT: &str = "track_input";
     pub const WAGON_PLANT: &str = "wagon_plant";
@@ -171,7 +130,6 @@ pub mod node_names {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ros2_client::qos::Reliability;
 
     #[test]
     fn topics_match_the_design() {
@@ -195,16 +153,5 @@ mod tests {
             .info()
             .definition()
             .contains("MSG: diagnostic_msgs/KeyValue"));
-    }
-
-    #[test]
-    fn qos_is_explicit() {
-        let q = CLOCK.qos();
-        assert_eq!(q.history, History::KeepLast { depth: TOPIC_DEPTH });
-        assert_eq!(q.durability, Durability::Volatile);
-        assert!(matches!(q.reliability, Reliability::Reliable { .. }));
-        let f = clock_follow_qos();
-        assert_eq!(f.reliability, Reliability::BestEffort);
-        assert_eq!(f.history, History::KeepLast { depth: 1 });
     }
 }

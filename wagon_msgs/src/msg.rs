@@ -32,11 +32,6 @@ pub trait RosMessage:
     /// The type's own `.msg` text, verbatim from the installed interface package.
     const MSG_TEXT: &'static str;
 
-    /// The type name for ros2-client topic creation.
-    fn message_type_name() -> ros2_client::MessageTypeName {
-        ros2_client::MessageTypeName::new(Self::PACKAGE, Self::NAME)
-    }
-
     /// The complete `ros2msg` definition with dependencies (what rosbag2 puts in an MCAP schema).
     fn full_definition() -> String {
         ros2msg_definition(Self::TYPE_NAME).expect("every RosMessage is in the definition table")
@@ -52,7 +47,6 @@ macro_rules! ros_message {
             const MSG_TEXT: &'static str =
                 include_str!(concat!("../msg/", $pkg, "/msg/", $name, ".msg"));
         }
-        impl ros2_client::Message for $ty {}
     };
 }
 
@@ -150,24 +144,6 @@ pub mod builtin_interfaces {
             let sign = if n < 0 { "-" } else { "" };
             let a = n.unsigned_abs();
             write!(f, "{sign}{}.{:09} s", a / NANOS_PER_SEC, a % NANOS_PER_SEC)
-        }
-    }
-
-    impl From<ros2_client::builtin_interfaces::Time> for Time {
-        fn from(t: ros2_client::builtin_interfaces::Time) -> Time {
-            Time::from_nanos_i64(t.to_nanos())
-        }
-    }
-
-    impl From<Time> for ros2_client::builtin_interfaces::Time {
-        fn from(t: Time) -> Self {
-            ros2_client::builtin_interfaces::Time::from_nanos(t.to_nanos())
-        }
-    }
-
-    impl From<ros2_client::ROSTime> for Time {
-        fn from(t: ros2_client::ROSTime) -> Time {
-            Time::from_nanos_i64(t.to_nanos())
         }
     }
 
@@ -570,8 +546,6 @@ mod tests {
             Time::from_nanos_i64(-1_500_000_000).to_string(),
             "-1.500000000 s"
         );
-        let r: ros2_client::builtin_interfaces::Time = t.into();
-        assert_eq!(Time::from(r), t);
     }
 
     #[test]
@@ -583,10 +557,6 @@ mod tests {
         assert_eq!(
             DiagnosticArray::TYPE_NAME,
             "diagnostic_msgs/msg/DiagnosticArray"
-        );
-        assert_eq!(
-            Imu::message_type_name().dds_msg_type(),
-            "sensor_msgs::msg::dds_::Imu_"
         );
     }
 

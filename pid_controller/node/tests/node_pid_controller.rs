@@ -22,9 +22,10 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use pid_controller::{PidConfig, PidGains, SuspensionController, SuspensionControllerConfig};
-use wagon_ros::msg::{Imu, JointState, Time, WrenchStamped};
+use wagon_msgs::msg::{Imu, JointState, Time, WrenchStamped};
+use wagon_msgs::{topics, wire};
 use wagon_ros::ros2_client::{Context, Publisher, Subscription};
-use wagon_ros::{testing, topics, wire, RosArgs, RosEnv, WagonNode};
+use wagon_ros::{testing, RosArgs, RosEnv, WagonNode};
 
 /// The DDS domain of these tests (the node gets it through `ROS_DOMAIN_ID`).
 const DOMAIN: u16 = 42;

@@ -26,12 +26,13 @@ use pid_controller::{
     SuspensionControllerConfig,
 };
 use smol::future::FutureExt;
+use wagon_msgs::faults::{Faults, Reason, Throttle};
+use wagon_msgs::msg::{Imu, JointState, Time, WrenchStamped};
+use wagon_msgs::{topics, wire};
 use wagon_plant::{StepClock, WagonParameters};
-use wagon_ros::faults::{Faults, Reason, Throttle};
-use wagon_ros::msg::{Imu, JointState, Time, WrenchStamped};
 use wagon_ros::ros2_client::{Publisher, Subscription};
 use wagon_ros::{
-    context_from_env, topics, wire, Allowed, ParamDecl, ParamServer, ParamValue, RosArgs, WagonNode,
+    context_from_env, Allowed, ParamDecl, ParamServer, ParamValue, RosArgs, WagonNode,
 };
 
 /// Kp, Ki, Kd of the paper (Ziegler–Nichols on its equations).
@@ -575,7 +576,9 @@ fn run() -> Result<(), Box<dyn Error>> {
 
     let executor = smol::Executor::new();
     executor.spawn(node.serve_parameters()?).detach();
-    executor.spawn(faults.publish_every(diagnostics)).detach();
+    executor
+        .spawn(wagon_ros::diagnostics::publish_every(&faults, diagnostics))
+        .detach();
     let controlling = control(
         accelerometer,
         state,

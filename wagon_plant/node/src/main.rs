@@ -16,16 +16,17 @@ use std::time::{Duration, Instant};
 use futures::{FutureExt, StreamExt};
 use ride_comfort::PeriodicComfort;
 use smol::Timer;
+use wagon_msgs::faults::{Faults, Reason, StampGate};
+use wagon_msgs::msg::{Clock, DiagnosticArray, Imu, JointState, Time, WrenchStamped};
+use wagon_msgs::{topics, wire};
 use wagon_plant::{
     seconds, Actuator, Coupling, Plant, PlantInputs, StateSpace, StepClock, WagonParameters,
     BODY_NAMES, BOGIE, COACH,
 };
-use wagon_ros::faults::{Faults, Reason, StampGate};
-use wagon_ros::msg::{Clock, DiagnosticArray, Imu, JointState, Time, WrenchStamped};
 use wagon_ros::node::{Allowed, ParamDecl, WagonNode};
 use wagon_ros::params::ParamValue;
 use wagon_ros::ros2_client::Publisher;
-use wagon_ros::{context_from_env, topics, wire, RosArgs};
+use wagon_ros::{context_from_env, RosArgs};
 
 /// Parameters that are read once at start (the step grid and the run's shape).
 const START_ONLY: [&str; 4] = [
@@ -500,7 +501,10 @@ fn run() -> Result<(), String> {
     let executor = smol::Executor::new();
     executor.spawn(serve).detach();
     executor
-        .spawn(faults.publish_every(diagnostics.clone()))
+        .spawn(wagon_ros::diagnostics::publish_every(
+            &faults,
+            diagnostics.clone(),
+        ))
         .detach();
     let mut rail_gate = StampGate::new(clock.period_ns());
     let mut command_gate = StampGate::new(clock.period_ns());
@@ -780,7 +784,7 @@ fn run() -> Result<(), String> {
             let counts: Vec<String> = faults.counts().iter().map(|(t, r, n)| format!("{t} {r}: {n}")).collect();
             log::warn!("refused {} messages: {}", faults.total(), counts.join(", "));
         }
-        if let Err(err) = faults.publish(&diagnostics).await {
+        if let Err(err) = wagon_ros::diagnostics::publish(&faults, &diagnostics).await {
             log::warn!("{err}");
         }
         // Reliable delivery of the last step to slow subscribers needs the writers alive a little.
