@@ -1,5 +1,5 @@
 //! The passive response to a unit step under one wheel, against the figures of the paper
-//! (Figs. 6.5–6.10) as recomputed in DESIGN.md section 2.
+//! (Figs. 6.5–6.10) as recomputed in docs/DESIGN.md section 2.
 
 use wagon_plant::{
     Actuator, Coupling, Integrator, ModalAnalysis, Plant, PlantInputs, StateSpace, WagonParameters,
@@ -113,7 +113,7 @@ fn physical_coupling_without_force_is_the_passive_model() {
 #[test]
 fn paper_coupling_without_force_is_not_the_passive_model() {
     // (6.11)–(6.12) tie the secondary damper to absolute velocities, so even with f = 0 the paper's
-    // equations describe a different wagon (documented in DESIGN.md).
+    // equations describe a different wagon (documented in docs/DESIGN.md).
     let (passive, _) = unit_step_under_wheel_11(Coupling::Passive, Actuator::default(), 0.0);
     let (paper, _) = unit_step_under_wheel_11(Coupling::Paper, Actuator::default(), 0.0);
     assert!((paper.coach_displacement - passive.coach_displacement).abs() > 0.01);

@@ -11,11 +11,11 @@ QoS: the nodes offer every topic reliable, volatile, keep-last 100 (``names.TOPI
 collector subscribes reliable and volatile with a much deeper keep-last history (``depth``, default
 100 000 messages per topic), so that in lockstep the plant's samples wait in the reader's history
 while Python is busy, and none is lost. A volatile subscription only hears what is published after it
-has been matched: start the collector before the run. Even so, ``wagon run`` starts the plant as
-soon as its own monitor (and the controller) listen to ``/wagon/state``, and an outside collector
-is matched a little later: it typically misses the first few hundred steps of each run (0.3 s of
-sim time here). A plant started by hand with ``-p wait_for_subscribers:=N`` counting the collector
-waits for it; :meth:`Collector.missing_stamps` with ``since_ns=0`` tells what was missed.
+has been matched: start the collector before the run. ``wagon run`` starts each run's plant only
+once every ``/wagon/state`` subscriber it has discovered listens, so a collector started before the
+run gets every step from step 0; one that joins mid-run gets the steps from then on. A plant started
+by hand waits likewise with ``-p wait_for_subscribers:=N``; :meth:`Collector.missing_stamps` with
+``since_ns=0`` tells what was missed.
 
 The node runs with ``use_sim_time`` (``sim_time()`` follows ``/clock``). Each topic's messages are
 split into runs where the stamp goes back (``wagon run paper`` runs passive, then pid, both from
@@ -46,7 +46,7 @@ def _python_class(type_name: str) -> tuple[str, str]:
     return package.replace("/", "."), name
 
 
-# topic -> (module, class): the project's topics (DESIGN.md section 4, wagon_analysis.names).
+# topic -> (module, class): the project's topics (docs/DESIGN.md section 4, wagon_analysis.names).
 WAGON_TOPICS = {topic: _python_class(type_name) for topic, type_name in TOPICS.items()}
 
 DEFAULT_DEPTH = 100_000
