@@ -1,11 +1,21 @@
 //! Creating a wagon node: name and namespace from `--ros-args`, declared parameters with their
 //! overrides and validation (served to `ros2 param list/get/set` by [`ParamServer`]), and
 //! publishers/subscriptions of the wagon topics with remapping.
+//!
+//! The start-up the three node executables share is here too, so that their `main`s are short:
+//! [`main`] (logging, exit code), [`start`] (`--ros-args`, the signal handler, the parameters
+//! checked before DDS, the context, the node, its `/diagnostics`) and [`spin`] (the executor
+//! with the parameter services and `/diagnostics` beside the node's own task).
 
 use std::collections::BTreeMap;
+use std::future::Future;
+use std::pin::Pin;
+use std::process::ExitCode;
 use std::sync::Arc;
 
 use ros2_client::{Context, Name, Node, NodeName, NodeOptions, Publisher, Subscription};
+use wagon_msgs::faults::Faults;
+use wagon_msgs::msg::DiagnosticArray;
 
 use crate::param_server::ParamServer;
 
@@ -494,6 +504,93 @@ fn announce(
             smol::Timer::after(std::time::Duration::from_secs(1)).await;
         }
     })
+}
+
+/// Default `RUST_LOG` of the node executables. RustDDS logs every discovery event at info
+/// level: only its warnings by default.
+pub const LOG_FILTER: &str = "info,rustdds=warn";
+
+/// The `main` of a node executable: logs to stderr with `RUST_LOG` (default [`LOG_FILTER`]),
+/// runs `run`, and maps its error to exit code 1 with `executable: error` on stderr.
+pub fn main<E: std::fmt::Display>(
+    executable: &str,
+    run: impl FnOnce() -> Result<(), E>,
+) -> ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(LOG_FILTER)).init();
+    exit_code(executable, run())
+}
+
+/// Exit code 0 for `Ok`; 1, with `executable: error` on stderr, for `Err`.
+pub fn exit_code<E: std::fmt::Display>(executable: &str, result: Result<(), E>) -> ExitCode {
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{executable}: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// A node started by [`start`].
+pub struct Started {
+    pub node: WagonNode,
+    /// The node's refused-input counts, published on `/diagnostics` by [`spin`].
+    pub faults: Faults,
+    /// The node's `/diagnostics` publisher.
+    pub diagnostics: Arc<Publisher<DiagnosticArray>>,
+    /// Resolves at the first SIGINT or SIGTERM.
+    pub shutdown: Pin<Box<dyn Future<Output = ()> + Send>>,
+}
+
+/// The start-up of a node executable: reads `--ros-args` from the command line, installs the
+/// SIGINT/SIGTERM handler, checks the start parameters of `decls` and then `check` on their
+/// values before opening DDS (so that a bad value stops the executable at once, naming it),
+/// makes the context from the ROS environment variables and creates node `default_name` (as
+/// renamed on the command line) with its `/diagnostics` publisher.
+pub fn start(
+    default_name: &str,
+    decls: &[ParamDecl],
+    check: impl FnOnce(&BTreeMap<String, ParamValue>) -> Result<(), String>,
+) -> Result<Started, Error> {
+    let args = RosArgs::from_env()?;
+    let shutdown = crate::shutdown::on_signal()?;
+    let values = check_start(&args, default_name, decls)?;
+    check(&values).map_err(Error::Param)?;
+    let context = crate::context_from_env()?;
+    let mut node = WagonNode::new(&context, &args, default_name, decls)?;
+    let faults = Faults::new(node.fully_qualified_name());
+    let diagnostics = Arc::new(node.publisher(&wagon_msgs::topics::DIAGNOSTICS)?);
+    Ok(Started {
+        node,
+        faults,
+        diagnostics,
+        shutdown: Box::pin(shutdown),
+    })
+}
+
+/// Runs `body` to its end on an executor that also answers the parameter services (`serve`,
+/// from [`WagonNode::serve_parameters`]) and publishes `faults` on `diagnostics` once per
+/// second.
+pub fn spin<T>(
+    serve: impl Future<Output = ()> + Send + 'static,
+    faults: &Faults,
+    diagnostics: Arc<Publisher<DiagnosticArray>>,
+    body: impl Future<Output = T>,
+) -> T {
+    let executor = smol::Executor::new();
+    executor.spawn(serve).detach();
+    executor
+        .spawn(crate::diagnostics::publish_every(faults, diagnostics))
+        .detach();
+    smol::block_on(executor.run(body))
+}
+
+/// Logs the peak resident memory of the process, where /proc tells it (benchmarks read it
+/// from the nodes' logs).
+pub fn log_peak_memory() {
+    if let Some(kib) = crate::shutdown::peak_rss_kib() {
+        log::info!("peak resident memory {:.1} MB", kib as f64 / 1024.0);
+    }
 }
 
 #[cfg(test)]
