@@ -1,6 +1,7 @@
 //! `wagon simulate --bag DIR`: the bag `wagon run` would record, written from the in-process run.
 //!
-//! Every topic of a run, each message encoded as the nodes encode it (`wagon_msgs::wire`, CDR) in
+//! Every topic of a run, each message encoded as the nodes encode it (`wagon_msgs::wire`, CDR;
+//! a step's own messages by `wagon_msgs::step::StepMessages`, as the plant node builds them) in
 //! the order the nodes publish a step (`/clock`, `/coach/accelerometer`, `/wagon/state`,
 //! `/bogie/accelerometer`, `/actuator/force`, then the answers `/track/irregularity` and
 //! `/actuator/force_command`, and `/ride/comfort` once per sim second), so `wagon_bag analyze`
@@ -13,6 +14,7 @@ use std::path::{Path, PathBuf};
 use ride_comfort::PeriodicComfort;
 use wagon_bag::{BagWriter, Compression, TopicId, TopicSpec, WriterOptions};
 use wagon_msgs::msg::Time;
+use wagon_msgs::step::StepMessages;
 use wagon_msgs::topics::{self, TopicInfo, BODY_NAMES};
 use wagon_msgs::wire;
 use wagon_plant::{Coupling, BOGIE, COACH};
@@ -78,43 +80,27 @@ pub fn write_bag(
         let stamp_ns = trace.clock.stamp_ns(s.step);
         let stamp = Time::from_nanos(stamp_ns);
         let m = &s.motion;
+        let step = StepMessages::new(stamp, m, s.applied_force);
         let mut messages: Vec<(&str, Vec<u8>)> = vec![
             (
                 topics::CLOCK.name,
-                wagon_ros::raw::serialize(&wagon_msgs::msg::Clock { clock: stamp })
-                    .map_err(encode)?,
+                wagon_ros::raw::serialize(&step.clock).map_err(encode)?,
             ),
             (
                 topics::COACH_ACCELEROMETER.name,
-                wagon_ros::raw::serialize(&wire::accelerometer_message(
-                    stamp,
-                    wire::COACH_FRAME,
-                    m.acceleration[COACH],
-                ))
-                .map_err(encode)?,
+                wagon_ros::raw::serialize(&step.coach).map_err(encode)?,
             ),
             (
                 topics::WAGON_STATE.name,
-                wagon_ros::raw::serialize(&wire::wagon_state_message(
-                    stamp,
-                    m.displacement,
-                    m.velocity,
-                ))
-                .map_err(encode)?,
+                wagon_ros::raw::serialize(&step.state).map_err(encode)?,
             ),
             (
                 topics::BOGIE_ACCELEROMETER.name,
-                wagon_ros::raw::serialize(&wire::accelerometer_message(
-                    stamp,
-                    wire::BOGIE_FRAME,
-                    m.acceleration[BOGIE],
-                ))
-                .map_err(encode)?,
+                wagon_ros::raw::serialize(&step.bogie).map_err(encode)?,
             ),
             (
                 topics::ACTUATOR_FORCE.name,
-                wagon_ros::raw::serialize(&wire::force_message(stamp, s.applied_force))
-                    .map_err(encode)?,
+                wagon_ros::raw::serialize(&step.force).map_err(encode)?,
             ),
             (
                 topics::TRACK_IRREGULARITY.name,

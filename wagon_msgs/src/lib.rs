@@ -7,6 +7,7 @@
 //! * [`topics`]: topic names, types and history depths; body, wheel and node names.
 //! * [`wire`]: building and checking the wagon's messages (a step's sensors, rail heights,
 //!   `/ride/comfort`), each refusal naming the topic and what is wrong.
+//! * [`step`]: the messages the plant publishes for one step, for the node and the simulated bag.
 //! * [`faults`]: counting refused inputs per topic and reason, for `/diagnostics`.
 //!
 //! The bag format, the analysis and the in-process simulation use these without linking DDS;
@@ -14,6 +15,7 @@
 
 pub mod faults;
 pub mod msg;
+pub mod step;
 pub mod topics;
 pub mod wire;
 
