@@ -4,13 +4,14 @@ use std::path::{Path, PathBuf};
 
 use pid_controller::ziegler_nichols::{find_ultimate_point, TuningRule, UltimatePoint};
 use pid_controller::{
-    AntiWindup, ControlError, DerivativeOn, Feedback, PidConfig, PidGains,
+    AntiWindup, ControlError, DerivativeOn, Feedback, PidConfig, PidGains, SuspensionController,
     SuspensionControllerConfig,
 };
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 use track_input::{TrackConfig, TrackError};
-use wagon_plant::{Actuator, Coupling, PlantError, StateSpace, StepClock, WagonParameters};
+use wagon_plant::{Actuator, Coupling, Plant, PlantError, StateSpace, StepClock, WagonParameters};
+use wagon_sim::{ClosedLoop, LoopError, LoopOptions};
 
 /// The paper's scenario, built into the command.
 pub const PAPER_YAML: &str = include_str!("../scenarios/paper.yaml");
@@ -348,6 +349,74 @@ impl Scenario {
                 source,
             })?;
         Ok(Some(config))
+    }
+
+    /// The in-process closed loop of a run ([`wagon_sim::ClosedLoop`]), at step 0: the run's
+    /// plant at rest and controller (none for a passive run), the scenario's track, `duration` s
+    /// on the scenario's clock, checked against [`wagon_sim::DIVERGENCE_LIMIT`].
+    pub fn closed_loop(&self, run: &RunConfig) -> Result<ClosedLoop, ScenarioError> {
+        let plant_error = |source| ScenarioError::Plant {
+            origin: self.origin.clone(),
+            run: run.name.clone(),
+            source,
+        };
+        let clock = self.clock().map_err(plant_error)?;
+        let track = self
+            .track
+            .build_with_base_dir(&self.base_dir)
+            .map_err(|source| ScenarioError::Track {
+                origin: self.origin.clone(),
+                source,
+            })?;
+        let plant = Plant::new(self.model(run)?, run.actuator, clock.physics_step())
+            .map_err(plant_error)?;
+        let controller = self
+            .controller_config(run)?
+            .map(|config| SuspensionController::new(config, self.wagon.secondary_damping))
+            .transpose()
+            .map_err(|source| ScenarioError::Control {
+                origin: self.origin.clone(),
+                run: run.name.clone(),
+                source,
+            })?;
+        Ok(ClosedLoop::new(
+            plant,
+            controller,
+            track,
+            LoopOptions::new(clock, self.duration),
+        ))
+    }
+
+    /// Why a run's closed loop stopped, as a scenario error naming the scenario and the run.
+    pub fn loop_error(&self, run: &RunConfig, error: LoopError) -> ScenarioError {
+        let origin = self.origin.clone();
+        let run_name = run.name.clone();
+        match error {
+            LoopError::Diverged {
+                body,
+                displacement,
+                time,
+                limit,
+            } => ScenarioError::Diverged {
+                origin,
+                run: run_name,
+                body,
+                displacement,
+                time,
+                limit,
+                coupling: run.coupling.name(),
+            },
+            LoopError::Control(source) => ScenarioError::Control {
+                origin,
+                run: run_name,
+                source,
+            },
+            LoopError::Plant(source) => ScenarioError::Plant {
+                origin,
+                run: run_name,
+                source,
+            },
+        }
     }
 }
 

@@ -1,42 +1,27 @@
 //! The in-process simulation: plant, track and controller composed directly, no DDS.
 //!
-//! Each control step k follows the lockstep protocol of the nodes:
+//! The loop itself is [`wagon_sim::ClosedLoop`] (the one the benchmark driver runs too): each
+//! control step k follows the lockstep protocol of the nodes:
 //! 1. the plant reports its motion at t_k (accelerations from the inputs of the step that ended);
 //! 2. the track gives the rail heights at t_k and the controller turns the coach accelerometer
 //!    sample of step k into the force command of step k;
 //! 3. the plant integrates from t_k to t_{k+1} with both held.
 //!
-//! The nodes do the same over DDS, so a run over DDS gives these samples exactly.
+//! The nodes do the same over DDS, so a run over DDS gives these samples exactly. This module
+//! builds the loop of a scenario's run and keeps its samples ([`RunTrace`]).
 
 use std::path::Path;
 
-use pid_controller::SuspensionController;
 use ride_comfort::report::{BodySignals, RunFigures, TraceCsv, TraceRow, REPORTED_BODIES};
 use ride_comfort::ComfortError;
-use serde::Serialize;
-use track_input::Track;
-use wagon_plant::{BodyMotion, Plant, PlantInputs, StepClock, BODY_NAMES, COACH};
+use wagon_plant::{StepClock, BODY_NAMES};
 
+/// What every node publishes for one control step ([`wagon_sim::Step`]).
+pub use wagon_sim::Step as Sample;
 /// A displacement beyond this (m) means the loop has gone unstable: no suspension travels that far.
-pub const DIVERGENCE_LIMIT: f64 = 100.0;
+pub use wagon_sim::DIVERGENCE_LIMIT;
 
 use crate::scenario::{RunConfig, Scenario, ScenarioError};
-
-/// What every node publishes for one control step.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Sample {
-    pub step: u64,
-    /// Sim time of the step, s.
-    pub time: f64,
-    #[serde(skip)]
-    pub motion: BodyMotion,
-    /// Rail height under each wheel from t_k on, m.
-    pub rail_heights: [f64; 4],
-    /// Force command computed at t_k, N.
-    pub force_command: f64,
-    /// Force acting on the bodies at t_k, N.
-    pub applied_force: f64,
-}
 
 /// The samples of one run.
 #[derive(Debug, Clone)]
@@ -138,79 +123,13 @@ impl RunTrace {
     }
 }
 
-/// Runs one run of a scenario in process.
+/// Runs one run of a scenario in process ([`Scenario::closed_loop`]).
 pub fn simulate_run(scenario: &Scenario, run: &RunConfig) -> Result<RunTrace, ScenarioError> {
-    let clock = scenario
-        .clock()
-        .map_err(|source| plant_error(scenario, run, source))?;
-    let track: Track = scenario
-        .track
-        .build_with_base_dir(&scenario.base_dir)
-        .map_err(|source| ScenarioError::Track {
-            origin: scenario.origin.clone(),
-            source,
-        })?;
-    let mut plant = Plant::new(scenario.model(run)?, run.actuator, clock.physics_step())
-        .map_err(|source| plant_error(scenario, run, source))?;
-    let mut controller = scenario
-        .controller_config(run)?
-        .map(|config| SuspensionController::new(config, scenario.wagon.secondary_damping))
-        .transpose()
-        .map_err(|source| control_error(scenario, run, source))?;
-
-    let steps = clock.steps_for(scenario.duration);
-    let dt = clock.period();
-    let mut samples = Vec::with_capacity(steps as usize + 1);
-    for k in 0..=steps {
-        let time = clock.time(k);
-        let motion = plant.motion();
-        if let Some((body, &x)) = motion
-            .displacement
-            .iter()
-            .enumerate()
-            .find(|(_, x)| x.is_nan() || x.abs() > DIVERGENCE_LIMIT)
-        {
-            return Err(ScenarioError::Diverged {
-                origin: scenario.origin.clone(),
-                run: run.name.clone(),
-                body: BODY_NAMES[body],
-                displacement: x,
-                time,
-                limit: DIVERGENCE_LIMIT,
-                coupling: run.coupling.name(),
-            });
-        }
-        let rail_heights = track.rail_heights(time);
-        let force_command = match controller.as_mut() {
-            Some(c) => c
-                .update(
-                    motion.acceleration[COACH],
-                    Some(motion.displacement[COACH]),
-                    dt,
-                )
-                .map_err(|source| control_error(scenario, run, source))?,
-            None => 0.0,
-        };
-        samples.push(Sample {
-            step: k,
-            time,
-            motion,
-            rail_heights,
-            force_command,
-            applied_force: plant.applied_force(),
-        });
-        if k < steps {
-            plant
-                .advance(
-                    &PlantInputs {
-                        rail_heights,
-                        force_command,
-                    },
-                    clock.substeps(),
-                )
-                .map_err(|source| plant_error(scenario, run, source))?;
-        }
-    }
+    let mut closed_loop = scenario.closed_loop(run)?;
+    let clock = *closed_loop.clock();
+    let samples = closed_loop
+        .collect_steps()
+        .map_err(|e| scenario.loop_error(run, e))?;
     Ok(RunTrace {
         run: run.clone(),
         clock,
@@ -225,28 +144,4 @@ pub fn simulate(scenario: &Scenario) -> Result<Vec<RunTrace>, ScenarioError> {
         .iter()
         .map(|run| simulate_run(scenario, run))
         .collect()
-}
-
-fn plant_error(
-    scenario: &Scenario,
-    run: &RunConfig,
-    source: wagon_plant::PlantError,
-) -> ScenarioError {
-    ScenarioError::Plant {
-        origin: scenario.origin.clone(),
-        run: run.name.clone(),
-        source,
-    }
-}
-
-fn control_error(
-    scenario: &Scenario,
-    run: &RunConfig,
-    source: pid_controller::ControlError,
-) -> ScenarioError {
-    ScenarioError::Control {
-        origin: scenario.origin.clone(),
-        run: run.name.clone(),
-        source,
-    }
 }

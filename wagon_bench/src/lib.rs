@@ -4,18 +4,18 @@
 //! [`PaperLoop`] is the PID half of the paper scenario (`wagon simulate paper`, run `pid`): the
 //! paper coupling, Table 6.1 parameters, 1e-4 s physics step, 1e-3 s control period, the paper's
 //! gains with the coach displacement estimated from the accelerometer, and 1 m steps under each
-//! wheel at 0, 5, 10 and 15 s. Each control step follows `launch_scripts::simulate::simulate_run`
-//! (plant motion at t_k, rail heights at t_k, controller update, plant advanced over the period);
-//! `tests/same_as_simulate.rs` checks that both give the same coach displacement bit for bit.
+//! wheel at 0, 5, 10 and 15 s. It runs the loop of `wagon simulate`, [`wagon_sim::ClosedLoop`]
+//! (plant motion at t_k, rail heights at t_k, controller update, plant advanced over the period),
+//! without the divergence check; `tests/same_as_simulate.rs` checks that both give the same coach
+//! displacement bit for bit.
 
 use pid_controller::{
     Feedback, PidConfig, PidGains, SuspensionController, SuspensionControllerConfig,
 };
 use serde_json::{json, Value};
 use track_input::{Track, TrackConfig, PAPER_STEP_AMPLITUDES_M, PAPER_STEP_TIMES_S};
-use wagon_plant::{
-    Actuator, Coupling, Plant, PlantInputs, StateSpace, StepClock, WagonParameters, COACH,
-};
+use wagon_plant::{Actuator, Coupling, Plant, StateSpace, StepClock, WagonParameters, COACH};
+use wagon_sim::{ClosedLoop, LoopOptions};
 
 /// The paper's gains (Kp, Ki, Kd), as in `launch_scripts/scenarios/paper.yaml`.
 pub const PAPER_GAINS: PidGains = PidGains {
@@ -66,45 +66,33 @@ impl PaperLoop {
         self.clock.steps_for(duration)
     }
 
-    /// Simulates `duration` s of the closed loop; returns the coach displacement (m) at every
-    /// control step, step 0 included.
-    pub fn coach_displacement(&self, duration: f64) -> Vec<f64> {
-        let mut plant = Plant::new(
+    /// The closed loop of `duration` s of sim time, at step 0 (no divergence check).
+    pub fn closed_loop(&self, duration: f64) -> ClosedLoop {
+        let plant = Plant::new(
             self.model.clone(),
             Actuator::default(),
             self.clock.physics_step(),
         )
         .expect("valid plant");
-        let mut controller =
+        let controller =
             SuspensionController::new(self.controller, self.parameters.secondary_damping)
                 .expect("valid controller");
-        let steps = self.steps_for(duration);
-        let dt = self.clock.period();
-        let mut out = Vec::with_capacity(steps as usize + 1);
-        for k in 0..=steps {
-            let time = self.clock.time(k);
-            let motion = plant.motion();
-            let rail_heights = self.track.rail_heights(time);
-            let force_command = controller
-                .update(
-                    motion.acceleration[COACH],
-                    Some(motion.displacement[COACH]),
-                    dt,
-                )
-                .expect("finite samples");
-            out.push(motion.displacement[COACH]);
-            if k < steps {
-                plant
-                    .advance(
-                        &PlantInputs {
-                            rail_heights,
-                            force_command,
-                        },
-                        self.clock.substeps(),
-                    )
-                    .expect("finite inputs");
-            }
-        }
+        ClosedLoop::new(
+            plant,
+            Some(controller),
+            self.track.clone(),
+            LoopOptions::new(self.clock, duration).unchecked(),
+        )
+    }
+
+    /// Simulates `duration` s of the closed loop; returns the coach displacement (m) at every
+    /// control step, step 0 included.
+    pub fn coach_displacement(&self, duration: f64) -> Vec<f64> {
+        let mut closed_loop = self.closed_loop(duration);
+        let mut out = Vec::with_capacity(closed_loop.step_count() as usize);
+        closed_loop
+            .run(|step| out.push(step.motion.displacement[COACH]))
+            .expect("finite samples and inputs");
         out
     }
 

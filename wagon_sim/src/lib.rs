@@ -1,0 +1,305 @@
+//! The wagon's closed loop in one process: plant, track input and suspension controller composed
+//! directly, no DDS (docs/DESIGN.md, sections 7 to 9).
+//!
+//! [`ClosedLoop`] is the one loop that `wagon simulate` (launch_scripts), its bag
+//! (`wagon simulate --bag`, written from the steps of that run) and the benchmark driver
+//! (wagon_bench) run. Each control step k follows the lockstep protocol of the nodes:
+//! 1. the plant reports its motion at t_k (accelerations from the inputs of the step that ended);
+//! 2. the track gives the rail heights at t_k and the controller turns the coach accelerometer
+//!    sample of step k into the force command of step k;
+//! 3. the plant integrates from t_k to t_{k+1} with both held (physics steps inside the period).
+//!
+//! The nodes do the same over DDS, so a run over DDS gives these steps exactly.
+//!
+//! ```
+//! use pid_controller::{SuspensionController, SuspensionControllerConfig};
+//! use track_input::TrackConfig;
+//! use wagon_plant::{Actuator, Coupling, Plant, StateSpace, StepClock, WagonParameters, COACH};
+//! use wagon_sim::{ClosedLoop, LoopOptions};
+//!
+//! let parameters = WagonParameters::default();
+//! let clock = StepClock::new(1e-3, 1e-4)?;
+//! let model = StateSpace::new(parameters, Coupling::Paper)?;
+//! let plant = Plant::new(model, Actuator::default(), clock.physics_step())?;
+//! let controller = SuspensionController::new(
+//!     SuspensionControllerConfig::default(),
+//!     parameters.secondary_damping,
+//! )?;
+//! let track = TrackConfig::paper().build()?;
+//! let mut closed_loop = ClosedLoop::new(plant, Some(controller), track, LoopOptions::new(clock, 0.5));
+//! let mut peak = 0.0f64;
+//! closed_loop.run(|step| peak = peak.max(step.motion.displacement[COACH].abs()))?;
+//! assert!(peak > 0.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use pid_controller::{ControlError, SuspensionController};
+use track_input::Track;
+use wagon_plant::{BodyMotion, Plant, PlantError, PlantInputs, StepClock, BODY_NAMES, COACH};
+
+/// A displacement beyond this (m) means the loop has gone unstable: no suspension travels that far.
+pub const DIVERGENCE_LIMIT: f64 = 100.0;
+
+/// What every node publishes for one control step: what the loop observes at t_k.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    pub step: u64,
+    /// Sim time of the step, s.
+    pub time: f64,
+    pub motion: BodyMotion,
+    /// Rail height under each wheel from t_k on, m.
+    pub rail_heights: [f64; 4],
+    /// Force command computed at t_k, N.
+    pub force_command: f64,
+    /// Force acting on the bodies at t_k, N.
+    pub applied_force: f64,
+}
+
+/// How long and how the loop runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopOptions {
+    /// Control period, physics step and the sim time of each step.
+    pub clock: StepClock,
+    /// The last control step: the loop gives steps 0 to `steps`, and advances the plant after
+    /// every one of them but the last.
+    pub steps: u64,
+    /// Stop with [`LoopError::Diverged`] when a body's displacement is NaN or beyond this (m);
+    /// `None` checks nothing.
+    pub divergence_limit: Option<f64>,
+}
+
+impl LoopOptions {
+    /// `duration` s of sim time on `clock` (steps 0 to `clock.steps_for(duration)`), checked
+    /// against [`DIVERGENCE_LIMIT`].
+    pub fn new(clock: StepClock, duration: f64) -> Self {
+        Self {
+            clock,
+            steps: clock.steps_for(duration),
+            divergence_limit: Some(DIVERGENCE_LIMIT),
+        }
+    }
+
+    /// The same options without the divergence check.
+    pub fn unchecked(self) -> Self {
+        Self {
+            divergence_limit: None,
+            ..self
+        }
+    }
+}
+
+/// Why the loop stopped before its last step.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LoopError {
+    /// A body's displacement went NaN or beyond the limit at the start of a step.
+    Diverged {
+        /// The body ([`BODY_NAMES`]).
+        body: &'static str,
+        /// Its displacement, m.
+        displacement: f64,
+        /// Sim time of the step, s.
+        time: f64,
+        /// The limit it went beyond, m.
+        limit: f64,
+    },
+    /// The controller refused its inputs.
+    Control(ControlError),
+    /// The plant refused its inputs.
+    Plant(PlantError),
+}
+
+impl std::fmt::Display for LoopError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Diverged {
+                body,
+                displacement,
+                time,
+                limit,
+            } => write!(
+                f,
+                "the closed loop diverged: {body} displacement {displacement} m at t = {time} s \
+                 (limit ±{limit} m)"
+            ),
+            Self::Control(e) => e.fmt(f),
+            Self::Plant(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for LoopError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Self::Diverged { .. } => None,
+            Self::Control(e) => Some(e),
+            Self::Plant(e) => Some(e),
+        }
+    }
+}
+
+impl From<ControlError> for LoopError {
+    fn from(e: ControlError) -> Self {
+        Self::Control(e)
+    }
+}
+
+impl From<PlantError> for LoopError {
+    fn from(e: PlantError) -> Self {
+        Self::Plant(e)
+    }
+}
+
+/// The closed loop: a plant, a controller (none for a passive run: force command 0) and a track,
+/// stepped one control period at a time.
+///
+/// [`ClosedLoop::step`] gives the steps one by one (also as an [`Iterator`]),
+/// [`ClosedLoop::run`] hands each to an observer.
+#[derive(Debug, Clone)]
+pub struct ClosedLoop {
+    plant: Plant,
+    controller: Option<SuspensionController>,
+    track: Track,
+    options: LoopOptions,
+    /// The next step to take; `options.steps + 1` once done (or after an error).
+    next: u64,
+}
+
+impl ClosedLoop {
+    /// A loop starting at step 0 with the plant, controller and track as given (normally new:
+    /// the plant at rest). The plant's physics step should be `options.clock.physics_step()`.
+    pub fn new(
+        plant: Plant,
+        controller: Option<SuspensionController>,
+        track: Track,
+        options: LoopOptions,
+    ) -> Self {
+        Self {
+            plant,
+            controller,
+            track,
+            options,
+            next: 0,
+        }
+    }
+
+    pub fn options(&self) -> &LoopOptions {
+        &self.options
+    }
+
+    pub fn clock(&self) -> &StepClock {
+        &self.options.clock
+    }
+
+    /// How many steps the loop gives in all (step 0 included).
+    pub fn step_count(&self) -> u64 {
+        self.options.steps + 1
+    }
+
+    /// Whether every step has been taken.
+    pub fn is_done(&self) -> bool {
+        self.next > self.options.steps
+    }
+
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    pub fn controller(&self) -> Option<&SuspensionController> {
+        self.controller.as_ref()
+    }
+
+    pub fn track(&self) -> &Track {
+        &self.track
+    }
+
+    /// One control step: what the loop observes at t_k, after which the plant has been advanced
+    /// to t_{k+1} (except after the last step). `None` once every step has been taken; after an
+    /// error, the loop stops.
+    #[inline]
+    pub fn step(&mut self) -> Option<Result<Step, LoopError>> {
+        let k = self.next;
+        if k > self.options.steps {
+            return None;
+        }
+        let result = self.take_step(k);
+        self.next = if result.is_ok() {
+            k + 1
+        } else {
+            self.options.steps + 1
+        };
+        Some(result)
+    }
+
+    #[inline]
+    fn take_step(&mut self, k: u64) -> Result<Step, LoopError> {
+        let clock = self.options.clock;
+        let time = clock.time(k);
+        let motion = self.plant.motion();
+        if let Some(limit) = self.options.divergence_limit {
+            if let Some((body, &x)) = motion
+                .displacement
+                .iter()
+                .enumerate()
+                .find(|(_, x)| x.is_nan() || x.abs() > limit)
+            {
+                return Err(LoopError::Diverged {
+                    body: BODY_NAMES[body],
+                    displacement: x,
+                    time,
+                    limit,
+                });
+            }
+        }
+        let rail_heights = self.track.rail_heights(time);
+        let force_command = match self.controller.as_mut() {
+            Some(c) => c.update(
+                motion.acceleration[COACH],
+                Some(motion.displacement[COACH]),
+                clock.period(),
+            )?,
+            None => 0.0,
+        };
+        let step = Step {
+            step: k,
+            time,
+            motion,
+            rail_heights,
+            force_command,
+            applied_force: self.plant.applied_force(),
+        };
+        if k < self.options.steps {
+            self.plant.advance(
+                &PlantInputs {
+                    rail_heights,
+                    force_command,
+                },
+                clock.substeps(),
+            )?;
+        }
+        Ok(step)
+    }
+
+    /// Takes every remaining step, handing each to `observe`; stops at the first error.
+    pub fn run(&mut self, mut observe: impl FnMut(&Step)) -> Result<(), LoopError> {
+        while let Some(step) = self.step() {
+            observe(&step?);
+        }
+        Ok(())
+    }
+
+    /// Takes every remaining step and returns them.
+    pub fn collect_steps(&mut self) -> Result<Vec<Step>, LoopError> {
+        let remaining = self.step_count().saturating_sub(self.next);
+        let mut steps = Vec::with_capacity(remaining as usize);
+        self.run(|s| steps.push(*s))?;
+        Ok(steps)
+    }
+}
+
+impl Iterator for ClosedLoop {
+    type Item = Result<Step, LoopError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        self.step()
+    }
+}
