@@ -1,4 +1,4 @@
-//! `wagon simulate paper` against the figures of DESIGN.md section 2, and scenario-file errors.
+//! `wagon simulate paper` against the figures of docs/DESIGN.md section 2, and scenario-file errors.
 
 use std::path::Path;
 use std::process::Command;
@@ -203,7 +203,7 @@ fn bad_values_are_named() {
 
 #[test]
 fn an_unstable_loop_is_reported_not_tabulated() {
-    // The paper's gains on the physical coupling: DESIGN.md says they destabilise it.
+    // The paper's gains on the physical coupling: docs/DESIGN.md says they destabilise it.
     let text = MINIMAL.replace(
         "{name: passive, coupling: passive}",
         "{name: pid, coupling: physical, controller: {gains: {kp: 269.4, ki: 4397.47, kd: 4.1263}}}",
