@@ -10,7 +10,7 @@ use launch_scripts::simulate::{simulate, RunTrace};
 use pid_controller::ziegler_nichols::TuningRule;
 use ride_comfort::report::{improvements, table, RunFigures};
 use serde_json::json;
-use wagon_bag::cli::non_negative;
+use wagon_bag_transport::args::non_negative;
 use wagon_plant::{Coupling, ModalAnalysis, BOGIE, COACH};
 
 #[derive(Parser)]

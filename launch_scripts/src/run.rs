@@ -7,7 +7,7 @@
 //! history so that it loses nothing while the plant runs ahead) and writes each sample, as the
 //! bytes it received, into the run's bag `<out>/<run>/bag/` (rosbag2, MCAP; `metadata.yaml`
 //! `custom_data` says which scenario and run it is, and the settling parameters). After the run
-//! the table's series are read back from the bag by `wagon_bag::analyze`, the same code as
+//! the table's series are read back from the bag by `wagon_bag_analysis`, the same code as
 //! `wagon_bag analyze BAG`: the table `wagon run` prints is the bag's, and memory does not grow
 //! with the run while it runs. With `--no-record` the samples go through the same decoding
 //! straight into the rows instead.
@@ -24,8 +24,9 @@ use futures::StreamExt;
 use pid_controller::AntiWindup;
 use ride_comfort::report::TraceCsv;
 use serde_yaml::{Mapping, Value};
-use wagon_bag::analyze::{Assembler, BagRun, RunData, RunInfo, Signal};
-use wagon_bag::{BagWriter, TopicId, TopicSpec, WriterOptions};
+use wagon_bag::{BagWriter, TopicSpec, WriterOptions};
+use wagon_bag_analysis::{Assembler, BagRun, RunData, RunInfo, Signal};
+use wagon_bag_transport::sample::BagTopics;
 use wagon_msgs::topics;
 use wagon_msgs::topics::TopicInfo;
 use wagon_plant::BODY_NAMES;
@@ -251,7 +252,7 @@ enum Sink {
     /// Into the run's bag, as they arrive (raw bytes); the table is read back from the bag.
     Bag {
         writer: Box<BagWriter>,
-        ids: BTreeMap<&'static str, TopicId>,
+        topics: BagTopics,
     },
     /// `--no-record`: straight into the rows of the table (the same decoding as from a bag).
     Live(Box<Assembler>),
@@ -273,23 +274,12 @@ impl Current {
             return;
         }
         let result = match &mut self.sink {
-            Sink::Bag { writer, ids } => {
-                let id = match ids.get(topic.name) {
-                    Some(&id) => Ok(id),
-                    None => writer.add_topic(TopicSpec::wagon(topic)).inspect(|&id| {
-                        ids.insert(topic.name, id);
-                    }),
-                };
-                // Receive time as log time, the writer's source timestamp as publish time, as
-                // rosbag2 records them.
-                let received = u64::try_from(m.received_ns).unwrap_or(0);
-                let sent = m
-                    .source_timestamp_ns
-                    .and_then(|t| u64::try_from(t).ok())
-                    .unwrap_or(received);
-                id.and_then(|id| writer.write(id, received, sent, &m.data))
-                    .map_err(|e| e.to_string())
-            }
+            // The raw-sample-to-bag path of `wagon_bag record` (`wagon_bag_transport::sample`):
+            // the topic added on its first sample, log time = when DDS received the sample,
+            // publish time = the writer's source timestamp, as rosbag2 records them.
+            Sink::Bag { writer, topics } => topics
+                .write(writer, topic.name, || TopicSpec::wagon(topic), m)
+                .map_err(|e| e.to_string()),
             Sink::Live(assembler) => assembler
                 .push(topic.name, &m.data)
                 .map_err(|e| e.to_string()),
@@ -666,7 +656,7 @@ fn run_one(
                 )
                 .map_err(|e| RunError::Bag(e.to_string()))?,
             ),
-            ids: BTreeMap::new(),
+            topics: BagTopics::default(),
         },
         None => {
             let csv = csv_path

@@ -16,7 +16,7 @@ use std::sync::OnceLock;
 
 use common::{bin_dir, check, columns, rows, temp_dir, wagon};
 use serde_json::Value;
-use wagon_bag::analyze::{analyze_bags, analyze_to, AnalyzeArgs, BagRun};
+use wagon_bag_analysis::{analyze_bags, analyze_to, AnalyzeArgs, BagRun};
 
 const STEPS: u64 = 20_000;
 

@@ -2,7 +2,7 @@
 # Benchmark of the bags (issues 4 and 7), against what a Python user would use:
 #
 # 1. recorder: `wagon_bag record` of small messages (rosgraph_msgs/msg/Clock, 12 bytes) that a
-#    reliable publisher (wagon_bag/examples/flood_publisher.rs) sends at a fixed rate (100 000 /s)
+#    reliable publisher (wagon_bag/transport/examples/flood_publisher.rs) sends at a fixed rate (100 000 /s)
 #    and then as fast as it can, inside a private network namespace (own ROS_DOMAIN_ID); every
 #    message must be in the bag, once, in order (checked from the bag itself), and the recorder's
 #    peak resident memory is reported. Against it: the Python `mcap` writer writing the same
@@ -38,7 +38,7 @@ else
     count=2000000 unpaced_count=1000000 hours_yaml=hour runs=3 py_reps=3
 fi
 if [ -z "$bin" ]; then
-    cargo build --release --locked -q -p wagon_bag -p launch_scripts --bins --examples
+    cargo build --release --locked -q -p wagon_bag_cli -p wagon_bag_transport -p launch_scripts --bins --examples
     bin=$root/target/release
 fi
 py=${WAGON_VENV:-$root/.venv}/bin/python

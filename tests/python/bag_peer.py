@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""A stock rclpy peer for the `wagon_bag record` / `wagon_bag play` tests (wagon_bag/tests/dds_*.rs).
+"""A stock rclpy peer for the `wagon_bag record` / `wagon_bag play` tests (wagon_bag/cli/tests/dds_*.rs).
 
 Run only inside a private network namespace (the Rust tests refuse to start otherwise). Every mode
 ends by itself after --timeout seconds. Output is JSON lines on stdout.

@@ -57,7 +57,7 @@ depth=${SOAK_READER_DEPTH:-20000}
 bound=${SOAK_RSS_BOUND_MB:-8}
 py=${WAGON_VENV:-$root/.venv}/bin/python
 
-build=(cargo build --locked -q --bins -p launch_scripts -p wagon_bag -p wagon_plant -p track_input -p pid_controller)
+build=(cargo build --locked -q --bins -p launch_scripts -p wagon_bag_cli -p wagon_plant -p track_input -p pid_controller)
 [ $profile = release ] && build+=(--release)
 # Inside tests/run.sh's namespace there is no network: everything is built already.
 [ "${WAGON_NETNS:-0}" = 1 ] && build+=(--offline)

@@ -1,8 +1,19 @@
-//! Bags as `ros2 bag record -s mcap` writes them (DESIGN.md section 5): a directory with
+//! Bags as `ros2 bag record -s mcap` writes them (docs/DESIGN.md section 5): a directory with
 //! `metadata.yaml` (rosbag2 version 9) and `<name>_0.mcap` (profile `ros2`, `ros2msg` schemas,
 //! `cdr` messages, channel metadata `offered_qos_profiles` and `topic_type_hash`, chunked and
-//! fully indexed). The bag modules do no networking; the record and play nodes (feature `node`)
-//! are built on them.
+//! fully indexed).
+//!
+//! This crate is the format only (as `rosbag2_storage` / `rosbag2_cpp` are for rosbag2, and
+//! mcap's `rust/` library for MCAP): no DDS, no command line. The layers above it:
+//!
+//! * `wagon_bag_transport` (`wagon_bag/transport/`): `record` and `play` over DDS (the ROS 2
+//!   nodes `/wagon_recorder`, `/wagon_player`, on `wagon_ros::raw`), the one path from a received
+//!   sample to a bag write that `wagon run` shares, the QoS conversions from the DDS side.
+//! * `wagon_bag_analysis` (`wagon_bag/analysis/`): the figures of a recorded wagon run
+//!   (`wagon_bag analyze`), as `wagon simulate` prints them.
+//! * `wagon_bag_cli` (`wagon_bag/cli/`): the `wagon_bag` executable, one file per command.
+//!
+//! What is here:
 //!
 //! * [`BagWriter`] writes a bag, chunk by chunk, so that a killed recording loses only its open
 //!   chunk ([`writer`] says how and how much memory it takes).
@@ -12,10 +23,6 @@
 //! * [`recover()`] turns a killed recording into a complete bag.
 //! * [`type_hash`]: RIHS01 type hashes; [`qos`]: offered QoS profiles as rosbag2 stores them;
 //!   [`metadata`]: `metadata.yaml`; [`format_info`]: what `ros2 bag info` prints.
-//! * [`analyze`]: the figures of a recorded wagon run (`wagon_bag analyze`), as `wagon simulate`
-//!   prints them.
-//! * With the default feature `node`: `record` and `play`, the ROS 2 nodes of the `wagon_bag`
-//!   executable (`wagon_bag record`, `wagon_bag play`), on DDS through `wagon_ros::raw`.
 //!
 //! ```no_run
 //! use wagon_bag::{Bag, BagWriter, TopicSpec, WriterOptions};
@@ -34,18 +41,12 @@
 //! # Ok::<(), wagon_bag::BagError>(())
 //! ```
 
-pub mod analyze;
-pub mod cli;
 pub mod error;
 pub mod info;
 mod mcapfile;
 pub mod metadata;
-#[cfg(feature = "node")]
-pub mod play;
 pub mod qos;
 pub mod reader;
-#[cfg(feature = "node")]
-pub mod record;
 pub mod recover;
 pub mod type_hash;
 pub mod writer;

@@ -66,7 +66,8 @@ impl QosTime {
     /// `RMW_DURATION_UNSPECIFIED`.
     pub const UNSPECIFIED: QosTime = QosTime { sec: 0, nsec: 0 };
 
-    fn from_duration(d: Option<std::time::Duration>) -> QosTime {
+    /// A duration as rosbag2 records it; `None` (no deadline, lifespan or lease) is [`QosTime::INFINITE`].
+    pub fn from_duration(d: Option<std::time::Duration>) -> QosTime {
         match d {
             None => QosTime::INFINITE,
             Some(d) => QosTime {
@@ -105,130 +106,6 @@ impl Qos {
             liveliness: Liveliness::Automatic,
             liveliness_lease_duration: QosTime::INFINITE,
             avoid_ros_namespace_conventions: false,
-        }
-    }
-}
-
-impl From<&wagon_ros::ros2_client::QosProfile> for Qos {
-    fn from(p: &wagon_ros::ros2_client::QosProfile) -> Qos {
-        use wagon_ros::ros2_client::qos as q;
-        let (history, depth) = match p.history {
-            q::History::KeepLast { depth } => (History::KeepLast, depth as u64),
-            q::History::KeepAll => (History::KeepAll, 0),
-        };
-        Qos {
-            history,
-            depth,
-            reliability: match p.reliability {
-                q::Reliability::BestEffort => Reliability::BestEffort,
-                q::Reliability::Reliable { .. } => Reliability::Reliable,
-            },
-            durability: match p.durability {
-                q::Durability::Volatile => Durability::Volatile,
-                q::Durability::TransientLocal => Durability::TransientLocal,
-            },
-            deadline: QosTime::from_duration(p.deadline),
-            lifespan: QosTime::from_duration(p.lifespan),
-            liveliness: match p.liveliness {
-                q::Liveliness::Automatic => Liveliness::Automatic,
-                q::Liveliness::ManualByTopic => Liveliness::ManualByTopic,
-            },
-            liveliness_lease_duration: QosTime::from_duration(p.liveliness_lease),
-            avoid_ros_namespace_conventions: false,
-        }
-    }
-}
-
-/// What a discovered publisher offers (`wagon_ros::raw::discover_topics`), as rosbag2 records it:
-/// the only conversion from the DDS side into the YAML this module writes.
-impl From<&wagon_ros::raw::OfferedQos> for Qos {
-    fn from(o: &wagon_ros::raw::OfferedQos) -> Qos {
-        use wagon_ros::raw::{QosDurability as D, QosHistory as H, QosLiveliness as L};
-        use wagon_ros::raw::{QosReliability as R, RmwDuration};
-        let time = |d: RmwDuration| QosTime {
-            sec: d.sec,
-            nsec: d.nsec,
-        };
-        Qos {
-            history: match o.history {
-                H::SystemDefault => History::SystemDefault,
-                H::KeepLast => History::KeepLast,
-                H::KeepAll => History::KeepAll,
-                H::Unknown => History::Unknown,
-            },
-            depth: o.depth,
-            reliability: match o.reliability {
-                R::SystemDefault => Reliability::SystemDefault,
-                R::Reliable => Reliability::Reliable,
-                R::BestEffort => Reliability::BestEffort,
-                R::Unknown => Reliability::Unknown,
-                R::BestAvailable => Reliability::BestAvailable,
-            },
-            durability: match o.durability {
-                D::SystemDefault => Durability::SystemDefault,
-                D::TransientLocal => Durability::TransientLocal,
-                D::Volatile => Durability::Volatile,
-                D::Unknown => Durability::Unknown,
-                D::BestAvailable => Durability::BestAvailable,
-            },
-            deadline: time(o.deadline),
-            lifespan: time(o.lifespan),
-            liveliness: match o.liveliness {
-                L::SystemDefault => Liveliness::SystemDefault,
-                L::Automatic => Liveliness::Automatic,
-                L::ManualByTopic => Liveliness::ManualByTopic,
-                L::Unknown => Liveliness::Unknown,
-                L::BestAvailable => Liveliness::BestAvailable,
-            },
-            liveliness_lease_duration: time(o.liveliness_lease_duration),
-            avoid_ros_namespace_conventions: o.avoid_ros_namespace_conventions,
-        }
-    }
-}
-
-impl Qos {
-    /// The same profile as `wagon_ros::raw` names it (for `OfferedQos::to_qos_profile` and
-    /// `adapt_request_to_offers`).
-    pub fn to_offered(&self) -> wagon_ros::raw::OfferedQos {
-        use wagon_ros::raw::{QosDurability as D, QosHistory as H, QosLiveliness as L};
-        use wagon_ros::raw::{QosReliability as R, RmwDuration};
-        let time = |t: QosTime| RmwDuration {
-            sec: t.sec,
-            nsec: t.nsec,
-        };
-        wagon_ros::raw::OfferedQos {
-            history: match self.history {
-                History::SystemDefault => H::SystemDefault,
-                History::KeepLast => H::KeepLast,
-                History::KeepAll => H::KeepAll,
-                History::Unknown => H::Unknown,
-            },
-            depth: self.depth,
-            reliability: match self.reliability {
-                Reliability::SystemDefault => R::SystemDefault,
-                Reliability::Reliable => R::Reliable,
-                Reliability::BestEffort => R::BestEffort,
-                Reliability::Unknown => R::Unknown,
-                Reliability::BestAvailable => R::BestAvailable,
-            },
-            durability: match self.durability {
-                Durability::SystemDefault => D::SystemDefault,
-                Durability::TransientLocal => D::TransientLocal,
-                Durability::Volatile => D::Volatile,
-                Durability::Unknown => D::Unknown,
-                Durability::BestAvailable => D::BestAvailable,
-            },
-            deadline: time(self.deadline),
-            lifespan: time(self.lifespan),
-            liveliness: match self.liveliness {
-                Liveliness::SystemDefault => L::SystemDefault,
-                Liveliness::Automatic => L::Automatic,
-                Liveliness::ManualByTopic => L::ManualByTopic,
-                Liveliness::Unknown => L::Unknown,
-                Liveliness::BestAvailable => L::BestAvailable,
-            },
-            liveliness_lease_duration: time(self.liveliness_lease_duration),
-            avoid_ros_namespace_conventions: self.avoid_ros_namespace_conventions,
         }
     }
 }
@@ -458,53 +335,5 @@ mod tests {
         assert_eq!(q[0].liveliness, Liveliness::Automatic);
         assert!(parse_qos_profiles("- history: [").is_err());
         assert!(parse_qos_profiles("- history: 1").is_err());
-    }
-
-    #[test]
-    fn from_wagon_topic_qos() {
-        let q = Qos::from(&wagon_ros::qos::reliable_qos(100));
-        assert_eq!(q, Qos::reliable_volatile(100));
-    }
-
-    #[test]
-    fn discovered_offers_as_rosbag2_records_them() {
-        use wagon_ros::raw::{
-            OfferedQos, QosDurability, QosHistory, QosLiveliness, QosReliability, RmwDuration,
-        };
-        // What DDS discovery gives for a remote transient-local publisher with a deadline:
-        // history unknown, depth 0 (as rmw reports it to rosbag2).
-        let offered = OfferedQos {
-            history: QosHistory::Unknown,
-            depth: 0,
-            reliability: QosReliability::Reliable,
-            durability: QosDurability::TransientLocal,
-            deadline: RmwDuration {
-                sec: 1,
-                nsec: 500_000_000,
-            },
-            lifespan: RmwDuration::INFINITE,
-            liveliness: QosLiveliness::Automatic,
-            liveliness_lease_duration: RmwDuration::INFINITE,
-            avoid_ros_namespace_conventions: false,
-        };
-        let q = Qos::from(&offered);
-        assert_eq!(q.to_offered(), offered);
-        assert_eq!(
-            qos_profiles_to_yaml(&[q]),
-            "- history: unknown\n  depth: 0\n  reliability: reliable\n  durability: transient_local\n  deadline:\n    sec: 1\n    nsec: 500000000\n  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n  liveliness: automatic\n  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions: false"
-        );
-        assert_eq!(
-            parse_qos_profiles(&qos_profiles_to_yaml(&[q])).unwrap(),
-            [q]
-        );
-        let best_effort = OfferedQos {
-            reliability: QosReliability::BestEffort,
-            liveliness: QosLiveliness::Unknown,
-            ..offered
-        };
-        let b = Qos::from(&best_effort);
-        assert_eq!(b.reliability, Reliability::BestEffort);
-        assert_eq!(b.liveliness, Liveliness::Unknown);
-        assert_eq!(b.to_offered(), best_effort);
     }
 }

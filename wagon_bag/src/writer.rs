@@ -1,6 +1,6 @@
 //! [`BagWriter`]: a rosbag2 bag directory with one MCAP file, as `ros2 bag record -s mcap` writes.
 //!
-//! Layout (DESIGN.md section 5; rosbag2 `rosbag2_storage_mcap` and `rosbag2_storage/yaml.hpp`):
+//! Layout (docs/DESIGN.md section 5; rosbag2 `rosbag2_storage_mcap` and `rosbag2_storage/yaml.hpp`):
 //!
 //! * `<dir>/<name>_0.mcap`, `<name>` the directory's name. MCAP header profile `ros2`, library
 //!   `wagon_bag <version> (mcap-rust/<version>)`.
@@ -188,13 +188,6 @@ impl TopicSpec {
 /// A topic added to a [`BagWriter`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct TopicId(usize);
-
-#[cfg(test)]
-impl TopicId {
-    pub(crate) fn for_test(index: usize) -> TopicId {
-        TopicId(index)
-    }
-}
 
 struct WriterTopic {
     spec: TopicSpec,

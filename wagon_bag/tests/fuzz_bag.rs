@@ -1,5 +1,6 @@
-//! Fuzzing of the bag reader, the salvage, `recover` and the CDR decoders of `analyze` (issue 6,
-//! item 5): real bags written here (uncompressed, zstd, lz4, a finished one and one whose writer
+//! Fuzzing of the bag reader, the salvage and `recover` (issue 6, item 5; the CDR decoders of
+//! `analyze` are fuzzed in `wagon_bag/analysis/tests/fuzz_decode.rs`, with the same mutations,
+//! `tests/mutate/mod.rs`): real bags written here (uncompressed, zstd, lz4, a finished one and one whose writer
 //! was killed) are mutated (bits flipped, bytes set, inserted and deleted, length fields and
 //! chunk headers overwritten, cut at every record boundary and at random lengths; chunk CRCs
 //! zeroed so that damage inside chunk data reaches the record parser), and each mutant is opened
@@ -13,70 +14,19 @@
 //! (`WAGON_FUZZ_SECONDS`); a failure prints the seed, which `WAGON_FUZZ_SEED` replays.
 
 mod common;
+mod mutate;
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
-use std::time::{Duration, Instant};
 
 use proptest::prelude::*;
 use proptest::sample::Index;
-use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
+use proptest::test_runner::TestCaseError;
 
 use common::*;
-use wagon_bag::analyze::Decoded;
+use mutate::*;
 use wagon_bag::{format_info, recover, Bag, BagWriter, Compression, InfoTimeZone, OpenOptions};
 use wagon_bag::{ReadOptions, WriterOptions};
-
-// ---------------------------------------------------------------------------------------------
-// The runner: default cases once, or fresh seeds until WAGON_FUZZ_SECONDS are up.
-// ---------------------------------------------------------------------------------------------
-
-fn fuzz<S: Strategy>(
-    name: &str,
-    default_cases: u32,
-    strategy: S,
-    test: impl Fn(S::Value) -> Result<(), TestCaseError>,
-) where
-    S::Value: std::fmt::Debug,
-{
-    let env_u64 = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
-    let cases = env_u64("PROPTEST_CASES").map_or(default_cases, |c| c as u32);
-    let budget = env_u64("WAGON_FUZZ_SECONDS").map(Duration::from_secs);
-    let fixed_seed = env_u64("WAGON_FUZZ_SEED");
-    let started = Instant::now();
-    let mut seed = fixed_seed.unwrap_or_else(|| {
-        std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(1, |d| d.as_nanos() as u64)
-    });
-    let mut total = 0u64;
-    loop {
-        let mut bytes = [0u8; 32];
-        bytes[..8].copy_from_slice(&seed.to_le_bytes());
-        let config = Config {
-            cases,
-            failure_persistence: None,
-            max_shrink_iters: 2_000,
-            ..Config::default()
-        };
-        let mut runner =
-            TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &bytes));
-        if let Err(e) = runner.run(&strategy, &test) {
-            panic!("{name}: {e}\nreplay with WAGON_FUZZ_SEED={seed} PROPTEST_CASES={cases}");
-        }
-        total += u64::from(cases);
-        match budget {
-            Some(b) if fixed_seed.is_none() && started.elapsed() < b => {
-                seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1)
-            }
-            _ => break,
-        }
-    }
-    eprintln!(
-        "{name}: {total} cases in {:.1} s, no failure",
-        started.elapsed().as_secs_f64()
-    );
-}
 
 // ---------------------------------------------------------------------------------------------
 // The bags that are mutated
@@ -132,161 +82,6 @@ fn bases() -> &'static [Base] {
         });
         out
     })
-}
-
-/// A top-level record: (offset, opcode, length of the body).
-fn records(bytes: &[u8]) -> Vec<(usize, u8, u64)> {
-    let mut out = Vec::new();
-    let mut pos = 8;
-    while pos + 9 <= bytes.len() {
-        let opcode = bytes[pos];
-        let len = u64::from_le_bytes(bytes[pos + 1..pos + 9].try_into().unwrap());
-        out.push((pos, opcode, len));
-        match (pos as u64 + 9).checked_add(len) {
-            Some(next) if next <= bytes.len() as u64 => pos = next as usize,
-            _ => break,
-        }
-    }
-    out
-}
-
-const CHUNK: u8 = 0x06;
-
-/// Values worth writing into a length or size field.
-fn interesting_u64() -> impl Strategy<Value = u64> {
-    prop_oneof![
-        Just(0u64),
-        Just(1),
-        Just(8),
-        Just(21),
-        Just(22),
-        Just(255),
-        Just(u32::MAX as u64),
-        Just(1 << 32),
-        Just((1 << 32) + 1),
-        Just(u64::MAX),
-        Just(u64::MAX - 8),
-        any::<u64>(),
-        0u64..100_000,
-    ]
-}
-
-#[derive(Debug, Clone)]
-enum Mutation {
-    Flip(Index, u8),
-    Set(Index, u8),
-    Insert(Index, Vec<u8>),
-    Delete(Index, usize),
-    /// Overwrite 8 bytes anywhere with a length-like value.
-    SetU64(Index, u64),
-    /// Overwrite the length field of a top-level record.
-    RecordLength(Index, u64),
-    /// Overwrite a chunk header field: start, end, uncompressed size, (crc, compression name
-    /// length: 4 bytes), data size.
-    ChunkField(Index, u8, u64),
-    /// Cut the file at the start of a top-level record, or some bytes after it.
-    CutAtRecord(Index, u8),
-    /// Cut at a random length.
-    Cut(Index),
-}
-
-fn mutation() -> impl Strategy<Value = Mutation> {
-    prop_oneof![
-        (any::<Index>(), 0u8..8).prop_map(|(i, b)| Mutation::Flip(i, b)),
-        (any::<Index>(), any::<u8>()).prop_map(|(i, v)| Mutation::Set(i, v)),
-        (any::<Index>(), prop::collection::vec(any::<u8>(), 1..24))
-            .prop_map(|(i, v)| Mutation::Insert(i, v)),
-        (any::<Index>(), 1usize..200).prop_map(|(i, n)| Mutation::Delete(i, n)),
-        (any::<Index>(), interesting_u64()).prop_map(|(i, v)| Mutation::SetU64(i, v)),
-        (any::<Index>(), interesting_u64()).prop_map(|(i, v)| Mutation::RecordLength(i, v)),
-        (any::<Index>(), 0u8..6, interesting_u64())
-            .prop_map(|(i, f, v)| Mutation::ChunkField(i, f, v)),
-        (any::<Index>(), prop_oneof![Just(0u8), 1u8..40])
-            .prop_map(|(i, k)| Mutation::CutAtRecord(i, k)),
-        any::<Index>().prop_map(Mutation::Cut),
-    ]
-}
-
-fn put_u64(bytes: &mut [u8], at: usize, v: u64, width: usize) {
-    for (k, byte) in v.to_le_bytes().into_iter().take(width).enumerate() {
-        if let Some(b) = bytes.get_mut(at + k) {
-            *b = byte;
-        }
-    }
-}
-
-fn apply(bytes: &mut Vec<u8>, m: &Mutation) {
-    if bytes.is_empty() {
-        if let Mutation::Insert(_, v) = m {
-            bytes.extend_from_slice(v);
-        }
-        return;
-    }
-    let n = bytes.len();
-    match m {
-        Mutation::Flip(i, bit) => bytes[i.index(n)] ^= 1 << bit,
-        Mutation::Set(i, v) => bytes[i.index(n)] = *v,
-        Mutation::Insert(i, v) => {
-            let at = i.index(n + 1);
-            bytes.splice(at..at, v.iter().copied());
-        }
-        Mutation::Delete(i, k) => {
-            let at = i.index(n);
-            bytes.drain(at..(at + k).min(n));
-        }
-        Mutation::SetU64(i, v) => put_u64(bytes, i.index(n), *v, 8),
-        Mutation::RecordLength(i, v) => {
-            let r = records(bytes);
-            if !r.is_empty() {
-                let (at, _, _) = r[i.index(r.len())];
-                put_u64(bytes, at + 1, *v, 8);
-            }
-        }
-        Mutation::ChunkField(i, field, v) => {
-            let chunks: Vec<_> = records(bytes)
-                .into_iter()
-                .filter(|r| r.1 == CHUNK)
-                .collect();
-            if !chunks.is_empty() {
-                let body = chunks[i.index(chunks.len())].0 + 9;
-                let (off, width) = match field {
-                    0 => (0, 8),
-                    1 => (8, 8),
-                    2 => (16, 8),
-                    3 => (24, 4),
-                    4 => (28, 4),
-                    _ => {
-                        // data size, after the compression name
-                        let clen = bytes
-                            .get(body + 28..body + 32)
-                            .map_or(0, |b| u32::from_le_bytes(b.try_into().unwrap()) as usize);
-                        (32 + clen.min(255), 8)
-                    }
-                };
-                put_u64(bytes, body + off, *v, width);
-            }
-        }
-        Mutation::CutAtRecord(i, k) => {
-            let r = records(bytes);
-            let at = if r.is_empty() {
-                8
-            } else {
-                r[i.index(r.len())].0
-            };
-            bytes.truncate((at + *k as usize).min(n));
-        }
-        Mutation::Cut(i) => bytes.truncate(i.index(n + 1)),
-    }
-}
-
-/// Zeroes the CRC of every chunk (0: none), so that damage inside chunk data is not caught by
-/// the CRC but reaches the decompressor and the record parser.
-fn zero_chunk_crcs(bytes: &mut [u8]) {
-    for (at, opcode, len) in records(bytes) {
-        if opcode == CHUNK && len >= 40 {
-            put_u64(bytes, at + 9 + 24, 0, 4);
-        }
-    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -625,54 +420,6 @@ fn mutated_metadata_yaml() {
             check_case(&case.0)
         },
     );
-}
-
-/// The CDR decoders `analyze` uses, on mutated messages of every wagon topic: a value or a
-/// reason, never a panic; the reason names the topic or the field.
-#[test]
-fn mutated_wagon_messages_decode_or_say_why() {
-    let mut samples: Vec<(&'static str, Vec<u8>)> = step_messages(10)
-        .into_iter()
-        .filter(|(t, _)| wagon_bag::analyze::Signal::of_topic(t).is_some())
-        .collect();
-    samples.extend(
-        step_messages(10)
-            .into_iter()
-            .filter(|(t, _)| *t == "/wagon/state")
-            .map(|(_, d)| ("/track/irregularity", d)),
-    );
-    samples.extend(
-        step_messages(10)
-            .into_iter()
-            .filter(|(t, _)| *t == "/actuator/force")
-            .map(|(_, d)| ("/actuator/force_command", d)),
-    );
-    samples.extend(
-        step_messages(10)
-            .into_iter()
-            .filter(|(t, _)| *t == "/coach/accelerometer")
-            .map(|(_, d)| ("/bogie/accelerometer", d)),
-    );
-    assert!(samples.len() >= 6, "{samples:?}");
-    let strategy = (any::<Index>(), prop::collection::vec(mutation(), 1..4));
-    fuzz("mutated wagon messages", 400, strategy, |(i, mutations)| {
-        let (topic, data) = &samples[i.index(samples.len())];
-        let mut bytes = data.clone();
-        for m in &mutations {
-            match m {
-                // Length-like values anywhere, not only at record boundaries.
-                Mutation::RecordLength(i, v) | Mutation::ChunkField(i, _, v) => {
-                    if !bytes.is_empty() {
-                        let at = i.index(bytes.len());
-                        put_u64(&mut bytes, at, *v, 4);
-                    }
-                }
-                m => apply(&mut bytes, m),
-            }
-        }
-        let _ = Decoded::new(topic, &bytes);
-        Ok(())
-    });
 }
 
 // ---------------------------------------------------------------------------------------------

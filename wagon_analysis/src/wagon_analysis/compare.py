@@ -115,7 +115,7 @@ def find_wagon_bag() -> str:
     if existing:
         return str(max(existing, key=lambda c: c.stat().st_mtime))
     raise AnalysisError(
-        "wagon_bag not found (set WAGON_BAG, put it on PATH, or build it: cargo build --release -p wagon_bag)"
+        "wagon_bag not found (set WAGON_BAG, put it on PATH, or build it: cargo build --release -p wagon_bag_cli)"
     )
 
 

@@ -21,10 +21,18 @@ pub fn cdr<M: serde::Serialize>(msg: &M) -> Vec<u8> {
     out
 }
 
+/// The workspace root: the crate's directory or the first above it with `Cargo.lock` (this module
+/// is shared by `wagon_bag`'s tests and those of the crates under it, `analysis/`, `cli/`).
+pub fn workspace() -> PathBuf {
+    let mut dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    while !dir.join("Cargo.lock").is_file() && dir.pop() {}
+    dir
+}
+
 /// The rosbag2 fixtures (`../shared/fixtures/rosbag2` beside the checkout), or `None` with a
 /// printed notice.
 pub fn fixtures() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures/rosbag2");
+    let dir = workspace().join("../shared/fixtures/rosbag2");
     if dir.is_dir() {
         Some(dir)
     } else {

@@ -25,14 +25,15 @@
 //!   used: without resource limits RustDDS caps it at 64 samples.
 //! * Written with [`BagWriter`]: schema from [`wagon_msgs::msg::ros2msg_definition`] when the type
 //!   is known (else an empty schema, as rosbag2 writes for a type it has no definition of), the
-//!   offered QoS profiles (as rosbag2 v9 records them: [`crate::qos`]), the type hash the
-//!   publishers announce (else [`crate::known_type_hash`]), log time = when DDS received the
-//!   sample, publish time = the writer's source timestamp.
+//!   offered QoS profiles (as rosbag2 v9 records them: [`wagon_bag::qos`]), the type hash the
+//!   publishers announce (else [`wagon_bag::known_type_hash`]), log time = when DDS received the
+//!   sample, publish time = the writer's source timestamp ([`crate::sample`], the path `wagon run`
+//!   shares).
 //! * Ends on SIGINT / SIGTERM or after `--max-duration`: stops reading, writes what was already
 //!   received (nothing is dropped: the queue and every reader's cache are drained), finishes the
 //!   bag (summary, indexes, `metadata.yaml`) and returns. Complete chunks reach the file every
 //!   `--flush-interval` (and every `--chunk-size` bytes), so a recorder killed with SIGKILL leaves
-//!   a file [`crate::recover()`] gets them back from.
+//!   a file [`wagon_bag::recover()`] gets them back from.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::error::Error;
@@ -44,18 +45,16 @@ use futures::{FutureExt, StreamExt};
 use smol::Timer;
 use wagon_msgs::topics;
 use wagon_ros::node::WagonNode;
-use wagon_ros::raw::{adapt_request_to_offers, discover_topics, DiscoveredTopic, RawMessage};
+use wagon_ros::raw::{adapt_request_to_offers, discover_topics, RawMessage};
 use wagon_ros::raw::{OfferedQos, QosDurability, QosReliability, RawSubscription};
 use wagon_ros::ros2_client::qos::{Durability, Reliability};
 use wagon_ros::ros2_client::QosProfile;
 use wagon_ros::{context_from_env, RosArgs};
 
-use crate::cli::{non_negative, positive};
-use crate::metadata::BagMetadata;
-use crate::writer::{
-    BagWriter, Compression, TopicId, TopicSpec, WriterOptions, DEFAULT_CHUNK_SIZE,
-};
-use crate::Qos;
+use crate::args::{non_negative, positive};
+use crate::sample::{topic_spec, write_sample, BagTopics};
+use wagon_bag::metadata::BagMetadata;
+use wagon_bag::writer::{BagWriter, Compression, TopicId, WriterOptions, DEFAULT_CHUNK_SIZE};
 
 /// Default history depth of the recorder's readers (see the [module docs](self)).
 pub const DEFAULT_READER_DEPTH: usize = 100_000;
@@ -286,27 +285,8 @@ fn keep(
             ),
         );
     }
-    let (log_time, publish_time) = message_times(m);
-    writer.write(id, log_time, publish_time, &m.data)?;
+    write_sample(writer, id, m)?;
     Ok(())
-}
-
-/// log time (when DDS received the sample) and publish time (the writer's stamp), ns.
-fn message_times(m: &RawMessage) -> (u64, u64) {
-    let log = m.dds_received_ns.unwrap_or(m.received_ns).max(0) as u64;
-    let publish = m.source_timestamp_ns.map_or(log, |t| t.max(0) as u64);
-    (log, publish)
-}
-
-/// The topic spec rosbag2 would write for a discovered topic.
-pub fn topic_spec(topic: &DiscoveredTopic) -> TopicSpec {
-    let definition = wagon_msgs::msg::ros2msg_definition(&topic.type_name).unwrap_or_default();
-    let qos: Vec<Qos> = topic.offered_qos().iter().map(Qos::from).collect();
-    let spec = TopicSpec::new(&topic.name, &topic.type_name, definition).with_qos(qos);
-    match topic.type_hash() {
-        Some(hash) => spec.with_type_hash(hash),
-        None => spec,
-    }
 }
 
 /// Records as `args` says until SIGINT/SIGTERM or `--max-duration`. Logs what it subscribes
@@ -346,7 +326,7 @@ pub fn run(args: &RecordArgs, ros_args: &RosArgs) -> Result<RecordSummary, Box<d
     let dir = args.output.clone().unwrap_or_else(default_bag_name);
     let mut writer = BagWriter::create(&dir, options).map_err(|e| -> Box<dyn Error> {
         match e {
-            crate::BagError::NotEmpty { path } => format!(
+            wagon_bag::BagError::NotEmpty { path } => format!(
                 "{}: exists and is not empty (give --overwrite to replace it)",
                 path.display()
             )
@@ -378,6 +358,7 @@ pub fn run(args: &RecordArgs, ros_args: &RosArgs) -> Result<RecordSummary, Box<d
     executor.spawn(serve).detach();
     let (tx, rx) = smol::channel::unbounded::<(TopicId, RawMessage)>();
     let mut recorded: BTreeMap<String, (TopicId, Recorded)> = BTreeMap::new();
+    let mut bag_topics = BagTopics::default();
     let mut refused: BTreeSet<(String, String)> = BTreeSet::new();
     let mut continuity = Continuity::default();
     let mut throttle = wagon_msgs::faults::Throttle::default();
@@ -438,7 +419,7 @@ pub fn run(args: &RecordArgs, ros_args: &RosArgs) -> Result<RecordSummary, Box<d
                             continue;
                         }
                     };
-                    let id = writer.add_topic(topic_spec(&topic))?;
+                    let id = bag_topics.register(&mut writer, &topic.name, || topic_spec(&topic))?;
                     let reading = subscription.clone();
                     let tx = tx.clone();
                     let name = topic.name.clone();
@@ -556,7 +537,17 @@ mod tests {
 
     #[test]
     fn continuity_counts_the_numbers_each_writer_skipped() {
-        let (a, b) = (TopicId::for_test(0), TopicId::for_test(1));
+        // Two topics of a bag (TopicId has no public constructor).
+        let tmp = std::env::temp_dir().join(format!("wagon_bag_continuity_{}", std::process::id()));
+        let mut w = BagWriter::create(&tmp, WriterOptions::default()).unwrap();
+        let spec =
+            |name: &str| wagon_bag::TopicSpec::new(name, "std_msgs/msg/Empty", String::new());
+        let (a, b) = (
+            w.add_topic(spec("/a")).unwrap(),
+            w.add_topic(spec("/b")).unwrap(),
+        );
+        drop(w);
+        let _ = std::fs::remove_dir_all(&tmp);
         let (w1, w2) = ([1; 16], [2; 16]);
         let mut c = Continuity::default();
         // Joined late: the first number seen is not a loss.
@@ -640,24 +631,5 @@ mod tests {
         let reader = adapt_request_to_offers(&[latched], 10);
         assert_eq!(describe(&reader), "reliable, transient local");
         assert!(!compatible(&reader, &[latched, rel]));
-    }
-
-    #[test]
-    fn times_of_a_sample() {
-        let m = RawMessage {
-            data: vec![0, 1, 0, 0].into(),
-            source_timestamp_ns: Some(90),
-            received_ns: 120,
-            dds_received_ns: Some(100),
-            writer_guid: wagon_ros::ros2_client::dds::rustdds::GUID::GUID_UNKNOWN,
-            sequence_number: 1,
-        };
-        assert_eq!(message_times(&m), (100, 90));
-        let bare = RawMessage {
-            source_timestamp_ns: None,
-            dds_received_ns: None,
-            ..m
-        };
-        assert_eq!(message_times(&bare), (120, 120));
     }
 }

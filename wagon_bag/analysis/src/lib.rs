@@ -48,7 +48,7 @@ use wagon_msgs::wire;
 use wagon_plant::{BOGIE, COACH};
 use wagon_plot::{PlotError, RunSeries};
 
-use crate::{Bag, BagError, ReadOptions};
+use wagon_bag::{Bag, BagError, ReadOptions};
 
 /// Default settling band when neither the bag nor `--band` gives one, m (the scenarios' default).
 pub const DEFAULT_SETTLING_BAND: f64 = 0.02;

@@ -7,6 +7,7 @@ use std::process::{Command, Output};
 
 use wagon_bag::{format_info, Bag, Compression, InfoTimeZone};
 
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 fn wagon_bag(args: &[&str]) -> Output {
@@ -23,7 +24,7 @@ fn text(b: &[u8]) -> String {
 }
 
 fn fixtures() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures/rosbag2");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/fixtures/rosbag2");
     if dir.is_dir() {
         Some(dir)
     } else {

@@ -39,10 +39,10 @@ use wagon_ros::ros2_client::qos::{Reliability, WhenFull};
 use wagon_ros::ros2_client::QosProfile;
 use wagon_ros::{context_from_env, RosArgs};
 
-use crate::cli::{non_negative, positive};
-use crate::qos::{Durability, History, Liveliness};
-use crate::reader::{Bag, ReadOptions};
-use crate::Qos;
+use crate::args::{non_negative, positive};
+use wagon_bag::qos::{Durability, History, Liveliness};
+use wagon_bag::reader::{Bag, ReadOptions};
+use wagon_bag::Qos;
 
 /// History depth of the player's writers (at least; more if a recorded publisher kept more).
 pub const PLAY_DEPTH: u64 = 100;
@@ -110,11 +110,11 @@ impl PlaySummary {
 /// [module docs](self)).
 pub fn playback_qos(offers: &[Qos]) -> QosProfile {
     let all = |f: &dyn Fn(&Qos) -> bool| !offers.is_empty() && offers.iter().all(f);
-    let agreed = |f: &dyn Fn(&Qos) -> crate::qos::QosTime| {
+    let agreed = |f: &dyn Fn(&Qos) -> wagon_bag::qos::QosTime| {
         let first = offers.first().map(f)?;
         offers.iter().all(|q| f(q) == first).then_some(first)
     };
-    let time = |t: Option<crate::qos::QosTime>| {
+    let time = |t: Option<wagon_bag::qos::QosTime>| {
         t.map_or(RmwDuration::INFINITE, |t| RmwDuration {
             sec: t.sec,
             nsec: t.nsec,
@@ -130,7 +130,7 @@ pub fn playback_qos(offers: &[Qos]) -> QosProfile {
     let merged = OfferedQos {
         history: QosHistory::KeepLast,
         depth,
-        reliability: if all(&|q| q.reliability == crate::qos::Reliability::BestEffort) {
+        reliability: if all(&|q| q.reliability == wagon_bag::qos::Reliability::BestEffort) {
             QosReliability::BestEffort
         } else {
             QosReliability::Reliable
@@ -424,7 +424,7 @@ pub fn run(args: &PlayArgs, ros_args: &RosArgs) -> Result<PlaySummary, Box<dyn E
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::qos::QosTime;
+    use wagon_bag::qos::QosTime;
     use wagon_ros::ros2_client::qos::{Durability as D, History as H};
 
     #[test]
@@ -457,7 +457,7 @@ mod tests {
 
         // Mixed offers: reliable (serves both kinds of readers), volatile; deeper history kept.
         let best_effort = Qos {
-            reliability: crate::qos::Reliability::BestEffort,
+            reliability: wagon_bag::qos::Reliability::BestEffort,
             ..Qos::reliable_volatile(500)
         };
         let q = playback_qos(&[best_effort, rosout]);

@@ -23,11 +23,12 @@ pub fn setup(test: &str) -> Option<PathBuf> {
     if !wagon_ros::testing::in_private_netns(test) {
         return None;
     }
-    wagon_ros::testing::rclpy_python(env!("CARGO_MANIFEST_DIR"))
+    wagon_ros::testing::rclpy_python(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
 }
 
 pub fn workspace() -> PathBuf {
-    wagon_ros::testing::workspace(env!("CARGO_MANIFEST_DIR"))
+    // This crate is two levels below the workspace (wagon_bag/cli).
+    wagon_ros::testing::workspace(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
 }
 
 /// The rosbag2 fixtures (`../shared/fixtures/rosbag2` beside the checkout), or `None` with a

@@ -3,6 +3,7 @@
 //! topics interleave in; the CSV has the rows that went in; `--compare`, `--json`, `--plot`;
 //! missing steps and non-wagon bags (the rosbag2 fixtures) are reported by name.
 
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use std::collections::{BTreeMap, HashSet};
@@ -10,8 +11,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use ride_comfort::report::{improvements, table, BodySignals, RunFigures, TraceCsv, TraceRow};
-use wagon_bag::analyze::{analyze_bags, analyze_to, AnalyzeArgs, AnalyzeError, BagRun, RunInfo};
 use wagon_bag::{BagWriter, TopicSpec, WriterOptions};
+use wagon_bag_analysis::{analyze_bags, analyze_to, AnalyzeArgs, AnalyzeError, BagRun, RunInfo};
 use wagon_msgs::msg::{Clock, Time};
 use wagon_msgs::topics::{self, BODY_NAMES};
 use wagon_msgs::wire;
@@ -662,9 +663,18 @@ fn a_bag_of_other_topics_says_which_are_missing() {
     assert!(seen >= 3, "{seen} fixtures");
 }
 
-/// The `wagon_bag` executable, if this build has it.
+/// The `wagon_bag` executable (crate `wagon_bag_cli`), if this build has it: next to the test's
+/// `deps/` directory, where `cargo test --workspace` builds it.
 fn wagon_bag_exe() -> Option<PathBuf> {
-    let exe = option_env!("CARGO_BIN_EXE_wagon_bag").map(PathBuf::from)?;
+    let exe = std::env::current_exe()
+        .ok()?
+        .parent()?
+        .parent()?
+        .join(format!("wagon_bag{}", std::env::consts::EXE_SUFFIX));
+    if !exe.is_file() {
+        eprintln!("skipped: no {} (build wagon_bag_cli)", exe.display());
+        return None;
+    }
     let help = Command::new(&exe).arg("--help").output().ok()?;
     if String::from_utf8_lossy(&help.stdout).contains("analyze") {
         Some(exe)

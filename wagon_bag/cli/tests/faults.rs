@@ -19,6 +19,7 @@
 //! unprivileged user namespaces, which `tests/run.sh` needs too: under WAGON_NETNS=1 their absence
 //! is a failure, elsewhere a printed skip.
 
+#[path = "../../tests/common/mod.rs"]
 mod common;
 mod dds_support;
 
