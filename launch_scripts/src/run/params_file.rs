@@ -1,0 +1,158 @@
+//! The rcl params file `wagon run` gives the nodes of one run.
+
+
+
+use pid_controller::AntiWindup;
+use serde_yaml::{Mapping, Value};
+use wagon_msgs::topics;
+
+use crate::scenario::{RunConfig, Scenario};
+
+use super::RunError;
+
+fn double(v: f64) -> Value {
+    Value::Number(serde_yaml::Number::from(v))
+}
+
+fn section(entries: Vec<(&str, Value)>) -> Value {
+    let mut params = Mapping::new();
+    for (k, v) in entries {
+        params.insert(Value::from(k), v);
+    }
+    let mut node = Mapping::new();
+    node.insert(Value::from("ros__parameters"), Value::Mapping(params));
+    Value::Mapping(node)
+}
+
+/// The parameters of each node for one run, as an rcl params file: the plant waits for
+/// `extra_subscribers` subscribers of `/wagon/state` and busy-waits up to `busy_wait` s a step.
+pub fn params_file(
+    scenario: &Scenario,
+    run: &RunConfig,
+    extra_subscribers: i64,
+    busy_wait: f64,
+) -> Result<String, RunError> {
+    let unsupported = |reason: String| RunError::Unsupported {
+        run: run.name.clone(),
+        reason,
+    };
+    // Track: the scenario's TrackConfig, flattened as the track_input node declares it.
+    let track = serde_yaml::to_value(&scenario.track).map_err(|e| unsupported(e.to_string()))?;
+    let mut track_entries = Vec::new();
+    if let Value::Mapping(m) = track {
+        for (k, v) in m {
+            let key = k.as_str().unwrap_or_default().to_owned();
+            match (key.as_str(), v) {
+                ("psd", Value::Mapping(psd)) => {
+                    for (pk, pv) in psd {
+                        let name = match pk.as_str() {
+                            Some("standard") => "psd_standard",
+                            Some("class") => "fra_class",
+                            Some("interference") => "ore_interference",
+                            other => return Err(unsupported(format!("unknown psd key {other:?}"))),
+                        };
+                        track_entries.push((name.to_owned(), pv));
+                    }
+                }
+                ("path", Value::String(p)) => {
+                    let path = scenario.base_dir.join(p);
+                    track_entries.push((key, Value::from(path.display().to_string())));
+                }
+                (_, v) => track_entries.push((key, v)),
+            }
+        }
+    }
+    let track_section = {
+        let mut params = Mapping::new();
+        for (k, v) in track_entries {
+            params.insert(Value::from(k), v);
+        }
+        let mut node = Mapping::new();
+        node.insert(Value::from("ros__parameters"), Value::Mapping(params));
+        Value::Mapping(node)
+    };
+
+    let mut plant: Vec<(&str, Value)> = scenario
+        .wagon
+        .entries()
+        .iter()
+        .map(|&(name, _, value)| (name, double(value)))
+        .collect();
+    plant.extend([
+        ("coupling", Value::from(run.coupling.name())),
+        (
+            "actuator_bandwidth_hz",
+            double(run.actuator.bandwidth_hz.unwrap_or(0.0)),
+        ),
+        (
+            "force_limit",
+            double(run.actuator.force_limit.unwrap_or(0.0)),
+        ),
+        (
+            "stroke_limit",
+            double(run.actuator.stroke_limit.unwrap_or(0.0)),
+        ),
+        ("physics_step", double(scenario.physics_step)),
+        ("control_period", double(scenario.control_period)),
+        ("duration", double(scenario.duration)),
+        ("stepping", Value::from("lockstep")),
+        ("wait_for_subscribers", Value::from(extra_subscribers)),
+        ("busy_wait", double(busy_wait)),
+    ]);
+
+    let mut file = Mapping::new();
+    file.insert(
+        Value::from(format!("/{}", topics::node_names::TRACK_INPUT)),
+        track_section,
+    );
+    file.insert(
+        Value::from(format!("/{}", topics::node_names::WAGON_PLANT)),
+        section(plant),
+    );
+    if let Some(c) = scenario.controller_config(run)? {
+        let limit = match (c.pid.output_min, c.pid.output_max) {
+            (lo, hi) if lo == f64::NEG_INFINITY && hi == f64::INFINITY => 0.0,
+            (lo, hi) if lo == -hi && hi > 0.0 => hi,
+            (lo, hi) => {
+                return Err(unsupported(format!(
+                    "the pid_controller node takes a symmetric output_limit; output_min {lo} and output_max {hi} differ"
+                )))
+            }
+        };
+        let (anti_windup, tracking_time) = match c.pid.anti_windup {
+            AntiWindup::None => ("none", 0.01),
+            AntiWindup::Clamping => ("clamping", 0.01),
+            AntiWindup::BackCalculation { tracking_time } => ("back_calculation", tracking_time),
+        };
+        let derivative_on =
+            serde_yaml::to_value(c.pid.derivative_on).map_err(|e| unsupported(e.to_string()))?;
+        let pid = vec![
+            ("kp", double(c.pid.gains.kp)),
+            ("ki", double(c.pid.gains.ki)),
+            ("kd", double(c.pid.gains.kd)),
+            ("output_limit", double(limit)),
+            ("anti_windup", Value::from(anti_windup)),
+            ("tracking_time", double(tracking_time)),
+            (
+                "derivative_filter_time",
+                double(c.pid.derivative_filter_time),
+            ),
+            ("derivative_on", derivative_on),
+            ("setpoint", double(c.setpoint)),
+            ("actuator_gain", double(c.actuator_gain.unwrap_or(0.0))),
+            (
+                "secondary_damping",
+                double(scenario.wagon.secondary_damping),
+            ),
+            ("feedback", Value::from(c.feedback.name())),
+            ("leak_cutoff_hz", double(c.leak_cutoff_hz.unwrap_or(0.0))),
+            ("control_period", double(scenario.control_period)),
+        ];
+        file.insert(
+            Value::from(format!("/{}", topics::node_names::PID_CONTROLLER)),
+            section(pid),
+        );
+    }
+    serde_yaml::to_string(&Value::Mapping(file)).map_err(|e| unsupported(e.to_string()))
+}
+
