@@ -303,3 +303,69 @@ impl Iterator for ClosedLoop {
         self.step()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use pid_controller::SuspensionControllerConfig;
+    use track_input::TrackConfig;
+    use wagon_plant::{Actuator, Coupling, StateSpace, WagonParameters};
+
+    use super::*;
+
+    fn paper_loop(options: impl FnOnce(StepClock) -> LoopOptions) -> ClosedLoop {
+        let parameters = WagonParameters::default();
+        let clock = StepClock::new(1e-3, 1e-4).unwrap();
+        let model = StateSpace::new(parameters, Coupling::Paper).unwrap();
+        let plant = Plant::new(model, Actuator::default(), clock.physics_step()).unwrap();
+        let controller = SuspensionController::new(
+            SuspensionControllerConfig::default(),
+            parameters.secondary_damping,
+        )
+        .unwrap();
+        let track = TrackConfig::paper().build().unwrap();
+        ClosedLoop::new(plant, Some(controller), track, options(clock))
+    }
+
+    #[test]
+    fn gives_steps_zero_to_the_last_and_stops() {
+        let mut closed_loop = paper_loop(|clock| LoopOptions::new(clock, 0.05));
+        assert_eq!(closed_loop.step_count(), 51);
+        let steps = closed_loop.collect_steps().unwrap();
+        assert_eq!(steps.len(), 51);
+        assert!(steps.iter().enumerate().all(|(k, s)| s.step == k as u64));
+        assert_eq!(steps[50].time, closed_loop.clock().time(50));
+        assert!(closed_loop.is_done());
+        assert!(closed_loop.step().is_none());
+        // The last step is observed, not integrated: the plant stands at t_50.
+        assert_eq!(closed_loop.plant().steps_taken(), 500);
+    }
+
+    #[test]
+    fn the_iterator_and_run_give_the_same_steps() {
+        let by_iterator: Vec<Step> = paper_loop(|clock| LoopOptions::new(clock, 0.2))
+            .map(Result::unwrap)
+            .collect();
+        let mut by_run = Vec::new();
+        paper_loop(|clock| LoopOptions::new(clock, 0.2).unchecked())
+            .run(|s| by_run.push(*s))
+            .unwrap();
+        assert_eq!(by_iterator, by_run);
+    }
+
+    #[test]
+    fn divergence_stops_the_loop() {
+        let mut closed_loop = paper_loop(|clock| LoopOptions {
+            divergence_limit: Some(-1.0),
+            ..LoopOptions::new(clock, 1.0)
+        });
+        match closed_loop.step() {
+            Some(Err(LoopError::Diverged { body, time, .. })) => {
+                assert_eq!(body, "coach");
+                assert_eq!(time, 0.0);
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(closed_loop.is_done());
+        assert!(closed_loop.step().is_none());
+    }
+}
