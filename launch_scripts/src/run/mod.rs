@@ -15,7 +15,6 @@ mod monitor;
 mod params_file;
 mod process;
 
-
 use std::fs;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};

@@ -1,6 +1,5 @@
 //! The monitor node of `wagon run`: every wagon topic, raw, into the run's bag or rows.
 
-
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 
@@ -14,7 +13,6 @@ use wagon_ros::node::WagonNode;
 use wagon_ros::qos::TopicQos;
 use wagon_ros::raw::{RawMessage, RawSubscription};
 use wagon_ros::{context_from_env, RosArgs};
-
 
 use super::{io, RunError};
 
@@ -185,4 +183,3 @@ impl Drop for Monitor {
         }
     }
 }
-

@@ -1,7 +1,5 @@
 //! The rcl params file `wagon run` gives the nodes of one run.
 
-
-
 use pid_controller::AntiWindup;
 use serde_yaml::{Mapping, Value};
 use wagon_msgs::topics;
@@ -155,4 +153,3 @@ pub fn params_file(
     }
     serde_yaml::to_string(&Value::Mapping(file)).map_err(|e| unsupported(e.to_string()))
 }
-

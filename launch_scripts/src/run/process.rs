@@ -1,12 +1,9 @@
 //! The node processes of a run: started with their params file, logged, stopped.
 
-
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-
 
 use super::{io, RunError};
 
@@ -124,4 +121,3 @@ impl Drop for NodeProcess {
         }
     }
 }
-
