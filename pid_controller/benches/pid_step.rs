@@ -5,14 +5,14 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use pid_controller::{Pid, PidConfig, PidGains, SuspensionController, SuspensionControllerConfig};
+use pid_controller::{Pid, PidConfig, SuspensionController, SuspensionControllerConfig};
 
 const UPDATES: u64 = 1_000;
 const DT: f64 = 1e-3;
 
 fn paper_pid() -> PidConfig {
     PidConfig {
-        gains: PidGains::new(269.4, 4397.47, 4.1263),
+        gains: pid_controller::PAPER_GAINS,
         ..PidConfig::default()
     }
 }

@@ -19,4 +19,4 @@ pub mod ziegler_nichols;
 pub use controller::{Feedback, SuspensionController, SuspensionControllerConfig};
 pub use error::ControlError;
 pub use estimator::CoachMotionEstimator;
-pub use pid::{AntiWindup, DerivativeOn, Pid, PidConfig, PidGains, PidTerms};
+pub use pid::{AntiWindup, DerivativeOn, Pid, PidConfig, PidGains, PidTerms, PAPER_GAINS};

@@ -14,6 +14,14 @@ pub struct PidGains {
     pub kd: f64,
 }
 
+/// The paper's gains, as it prints them (Ziegler–Nichols on its equations, see
+/// [`crate::ziegler_nichols`]): the defaults of the controller node and of the paper scenario.
+pub const PAPER_GAINS: PidGains = PidGains {
+    kp: 269.4,
+    ki: 4397.47,
+    kd: 4.1263,
+};
+
 impl PidGains {
     pub fn new(kp: f64, ki: f64, kd: f64) -> Self {
         Self { kp, ki, kd }

@@ -128,8 +128,7 @@ fn peaks_over_unit_step(coupling: Coupling, gains: Option<PidGains>) -> (f64, f6
 #[test]
 fn papers_gains_lower_coach_peaks_against_passive() {
     let (passive_x, passive_a) = peaks_over_unit_step(Coupling::Passive, None);
-    let (pid_x, pid_a) =
-        peaks_over_unit_step(Coupling::Paper, Some(PidGains::new(269.4, 4397.47, 4.1263)));
+    let (pid_x, pid_a) = peaks_over_unit_step(Coupling::Paper, Some(pid_controller::PAPER_GAINS));
     assert!(pid_x < passive_x, "peak x1 {pid_x} vs passive {passive_x}");
     assert!(pid_a < passive_a, "peak a1 {pid_a} vs passive {passive_a}");
 }

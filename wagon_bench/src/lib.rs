@@ -9,20 +9,13 @@
 //! without the divergence check; `tests/same_as_simulate.rs` checks that both give the same coach
 //! displacement bit for bit.
 
-use pid_controller::{
-    Feedback, PidConfig, PidGains, SuspensionController, SuspensionControllerConfig,
-};
+use pid_controller::{Feedback, PidConfig, SuspensionController, SuspensionControllerConfig};
 use serde_json::{json, Value};
 use track_input::{Track, TrackConfig, PAPER_STEP_AMPLITUDES_M, PAPER_STEP_TIMES_S};
 use wagon_plant::{Actuator, Coupling, Plant, StateSpace, StepClock, WagonParameters, COACH};
 use wagon_sim::{ClosedLoop, LoopOptions};
 
-/// The paper's gains (Kp, Ki, Kd), as in `launch_scripts/scenarios/paper.yaml`.
-pub const PAPER_GAINS: PidGains = PidGains {
-    kp: 269.4,
-    ki: 4397.47,
-    kd: 4.1263,
-};
+pub use pid_controller::PAPER_GAINS;
 /// Physics step of the paper scenario, s.
 pub const PHYSICS_STEP: f64 = 1e-4;
 /// Control (and sampling) period of the paper scenario, s.

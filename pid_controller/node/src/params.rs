@@ -8,8 +8,7 @@ use pid_controller::{
 use wagon_plant::{StepClock, WagonParameters};
 use wagon_ros::{Allowed, ParamDecl, ParamValue};
 
-/// Kp, Ki, Kd of the paper (Ziegler–Nichols on its equations).
-pub const PAPER_GAINS: [f64; 3] = [269.4, 4397.47, 4.1263];
+pub use pid_controller::PAPER_GAINS;
 pub const ANTI_WINDUP: [&str; 3] = ["none", "clamping", "back_calculation"];
 pub const DERIVATIVE_ON: [&str; 2] = ["error", "measurement"];
 pub const FEEDBACK: [&str; 2] = ["accelerometer", "displacement"];
@@ -24,7 +23,7 @@ fn period(v: &ParamValue) -> Result<(), String> {
 /// The node's parameters.
 pub fn declarations() -> Vec<ParamDecl> {
     let c1 = WagonParameters::default().secondary_damping;
-    let [kp, ki, kd] = PAPER_GAINS;
+    let PidGains { kp, ki, kd } = PAPER_GAINS;
     vec![
         ParamDecl::new(
             "kp",
@@ -209,7 +208,7 @@ mod tests {
     fn paper() -> SuspensionControllerConfig {
         SuspensionControllerConfig {
             pid: PidConfig {
-                gains: PidGains::new(269.4, 4397.47, 4.1263),
+                gains: PAPER_GAINS,
                 ..PidConfig::default()
             },
             ..SuspensionControllerConfig::default()

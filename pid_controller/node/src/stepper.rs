@@ -200,7 +200,7 @@ impl Stepper {
 mod tests {
     use super::*;
     use crate::params::{declarations, Settings};
-    use pid_controller::{PidConfig, PidGains, SuspensionControllerConfig};
+    use pid_controller::{PidConfig, SuspensionControllerConfig};
     use wagon_ros::node::resolve_params;
     use wagon_ros::RosArgs;
 
@@ -214,7 +214,7 @@ mod tests {
     fn paper() -> SuspensionControllerConfig {
         SuspensionControllerConfig {
             pid: PidConfig {
-                gains: PidGains::new(269.4, 4397.47, 4.1263),
+                gains: pid_controller::PAPER_GAINS,
                 ..PidConfig::default()
             },
             ..SuspensionControllerConfig::default()

@@ -21,7 +21,7 @@ use std::process::Command;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use pid_controller::{PidConfig, PidGains, SuspensionController, SuspensionControllerConfig};
+use pid_controller::{PidConfig, SuspensionController, SuspensionControllerConfig};
 use wagon_msgs::msg::{Imu, JointState, Time, WrenchStamped};
 use wagon_msgs::{topics, wire};
 use wagon_ros::ros2_client::{Context, Publisher, Subscription};
@@ -204,7 +204,7 @@ fn step(k: u64) -> Step {
 fn paper() -> SuspensionController {
     let config = SuspensionControllerConfig {
         pid: PidConfig {
-            gains: PidGains::new(269.4, 4397.47, 4.1263),
+            gains: pid_controller::PAPER_GAINS,
             ..PidConfig::default()
         },
         ..SuspensionControllerConfig::default()
