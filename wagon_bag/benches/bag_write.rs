@@ -11,7 +11,7 @@ use wagon_msgs::{topics, wire};
 const MESSAGES: u64 = 10_000;
 
 fn bench(c: &mut Criterion) {
-    let data = wagon_ros::raw::serialize(&wire::wagon_state_message(
+    let data = wagon_msgs::cdr::serialize(&wire::wagon_state_message(
         Time::from_nanos(1_000_000),
         [0.01; 6],
         [0.1; 6],

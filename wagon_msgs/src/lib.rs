@@ -8,11 +8,13 @@
 //! * [`wire`]: building and checking the wagon's messages (a step's sensors, rail heights,
 //!   `/ride/comfort`), each refusal naming the topic and what is wrong.
 //! * [`step`]: the messages the plant publishes for one step, for the node and the simulated bag.
+//! * [`cdr`]: CDR encoding with the encapsulation header, as the nodes put messages on the wire.
 //! * [`faults`]: counting refused inputs per topic and reason, for `/diagnostics`.
 //!
 //! The bag format, the analysis and the in-process simulation use these without linking DDS;
 //! `wagon_ros` puts them on the wire.
 
+pub mod cdr;
 pub mod faults;
 pub mod msg;
 pub mod step;

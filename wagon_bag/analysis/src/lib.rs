@@ -2,7 +2,7 @@
 //!
 //! A bag of this project's topics (`/wagon/state`, `/coach/accelerometer`, `/bogie/accelerometer`,
 //! `/actuator/force`, `/actuator/force_command`, `/track/irregularity`; as `wagon run` records them,
-//! or as `ros2 bag record` does) is decoded with the message structs of `wagon_ros` and the same
+//! or as `ros2 bag record` does) is decoded with the message structs and CDR codec of `wagon_msgs` and the same
 //! parsers the nodes use (`wagon_msgs::wire`), its samples are aligned by their header stamps (sim
 //! time, one row per control step), and the figures are those of `ride_comfort::report` — the ones
 //! `wagon simulate` prints, computed by the same code from the same series. So for a run recorded

@@ -99,16 +99,16 @@ impl Decoded {
 /// but `/clock`), from the first 8 bytes of its CDR body, refused as the full parsers refuse it.
 pub(crate) fn decode_stamp(signal: Signal, data: &[u8]) -> std::result::Result<u64, String> {
     let name = signal.topic().name;
-    let endian = wagon_ros::raw::cdr_endian(data).map_err(|e| format!("{name}: {e}"))?;
+    let endian = wagon_msgs::cdr::cdr_endian(data).map_err(|e| format!("{name}: {e}"))?;
     let body = data
         .get(4..12)
         .ok_or_else(|| format!("{name}: CDR: the message ends before its stamp"))?;
     let (sec, nanosec) = match endian {
-        wagon_ros::raw::CdrEndian::Little => (
+        wagon_msgs::cdr::CdrEndian::Little => (
             i32::from_le_bytes(body[..4].try_into().expect("4 bytes")),
             u32::from_le_bytes(body[4..].try_into().expect("4 bytes")),
         ),
-        wagon_ros::raw::CdrEndian::Big => (
+        wagon_msgs::cdr::CdrEndian::Big => (
             i32::from_be_bytes(body[..4].try_into().expect("4 bytes")),
             u32::from_be_bytes(body[4..].try_into().expect("4 bytes")),
         ),
@@ -120,28 +120,28 @@ pub(crate) fn decode_stamp(signal: Signal, data: &[u8]) -> std::result::Result<u
 /// Decodes a serialized message (CDR with its header) of `signal` into (stamp ns, value), with
 /// the parsers the nodes use; the error says why the message was refused.
 pub(crate) fn decode(signal: Signal, data: &[u8]) -> std::result::Result<(u64, Value), String> {
-    let cdr = |e: wagon_ros::Error| format!("{}: {e}", signal.topic().name);
+    let cdr = |e: wagon_msgs::cdr::CdrError| format!("{}: {e}", signal.topic().name);
     let wire = |e: wire::WireError| e.to_string();
     Ok(match signal {
         Signal::State => {
-            let m: JointState = wagon_ros::raw::deserialize(data).map_err(cdr)?;
+            let m: JointState = wagon_msgs::cdr::deserialize(data).map_err(cdr)?;
             let (s, x, v) = wire::parse_wagon_state(&m).map_err(wire)?;
             (s, Value::State(x, v))
         }
         Signal::Coach | Signal::Bogie => {
             let name = signal.topic().name;
-            let m: Imu = wagon_ros::raw::deserialize(data).map_err(cdr)?;
+            let m: Imu = wagon_msgs::cdr::deserialize(data).map_err(cdr)?;
             let (s, a) = wire::parse_accelerometer(name, &m).map_err(wire)?;
             (s, Value::Scalar(a))
         }
         Signal::Force | Signal::Command => {
             let name = signal.topic().name;
-            let m: WrenchStamped = wagon_ros::raw::deserialize(data).map_err(cdr)?;
+            let m: WrenchStamped = wagon_msgs::cdr::deserialize(data).map_err(cdr)?;
             let (s, f) = wire::parse_force(name, &m).map_err(wire)?;
             (s, Value::Scalar(f))
         }
         Signal::Rails => {
-            let m: JointState = wagon_ros::raw::deserialize(data).map_err(cdr)?;
+            let m: JointState = wagon_msgs::cdr::deserialize(data).map_err(cdr)?;
             let (s, h) = wire::parse_rail_heights(&m).map_err(wire)?;
             (s, Value::Rails(h))
         }

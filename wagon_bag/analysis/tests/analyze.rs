@@ -13,10 +13,10 @@ use std::process::Command;
 use ride_comfort::report::{improvements, table, BodySignals, RunFigures, TraceCsv, TraceRow};
 use wagon_bag::{BagWriter, TopicSpec, WriterOptions};
 use wagon_bag_analysis::{analyze_bags, analyze_to, AnalyzeArgs, AnalyzeError, BagRun, RunInfo};
+use wagon_msgs::cdr::serialize;
 use wagon_msgs::msg::{Clock, Time};
 use wagon_msgs::topics::{self, BODY_NAMES};
 use wagon_msgs::wire;
-use wagon_ros::raw::serialize;
 
 const PERIOD_NS: u64 = 1_000_000;
 const STEPS: u64 = 3000;

@@ -10,15 +10,12 @@ use wagon_msgs::msg::{
     WrenchStamped,
 };
 use wagon_msgs::topics;
-use wagon_ros::ros2_client::dds::rustdds::{no_key::SerializerAdapter, CDRSerializerAdapter};
 
 /// The serialized payload a subscriber receives from ros2-client: the CDR little-endian
-/// encapsulation header (00 01 00 00), then RustDDS's CDR serialization.
+/// encapsulation header (00 01 00 00), then the CDR serialization (`wagon_msgs::cdr`, byte for
+/// byte RustDDS's, as `wagon_ros`'s unit tests check).
 pub fn cdr<M: serde::Serialize>(msg: &M) -> Vec<u8> {
-    let body = CDRSerializerAdapter::<M>::to_bytes(msg).expect("CDR serialization");
-    let mut out = vec![0x00, 0x01, 0x00, 0x00];
-    out.extend_from_slice(&body);
-    out
+    wagon_msgs::cdr::serialize(msg).expect("CDR serialization")
 }
 
 /// The workspace root: the crate's directory or the first above it with `Cargo.lock` (this module
@@ -112,6 +109,8 @@ pub fn add_sample_topics(w: &mut BagWriter) -> Vec<TopicId> {
 }
 
 /// The messages of step `k` (sim time k ms): (topic, CDR), in the order they are written.
+// `k % 10`: this module is shared by crates whose MSRV (1.85) has no `is_multiple_of`.
+#[allow(clippy::manual_is_multiple_of)]
 pub fn step_messages(k: u64) -> Vec<(&'static str, Vec<u8>)> {
     let t = Time::from_step(k, STEP_NS);
     let names: Vec<String> = topics::BODY_NAMES.iter().map(|n| n.to_string()).collect();
@@ -140,7 +139,7 @@ pub fn step_messages(k: u64) -> Vec<(&'static str, Vec<u8>)> {
             cdr(&WrenchStamped::force_z(Header::new(t, "coach"), 100.0 * x)),
         ),
     ];
-    if k.is_multiple_of(10) {
+    if k % 10 == 0 {
         out.push((
             "/ride/comfort",
             cdr(&DiagnosticArray {
