@@ -15,8 +15,6 @@ test_nodes_on_another_domain_are_invisible; another host with the localhost sett
 launch_scripts/tests/dds_run.rs, localhost_only_nodes_are_invisible_from_another_host.)
 """
 
-import time
-
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from rosgraph_msgs.msg import Clock
@@ -35,6 +33,7 @@ from wagon_analysis.names import (
     WHEEL_NAMES,
 )
 from wagon_testlib import (
+    DISCOVERY_S,
     PERIOD_NS,
     NodeProcess,
     Rclpy,
@@ -135,11 +134,7 @@ def run_next_to_forger(tmp_path, same_domain):
     collector.node.create_subscription(DiagnosticArray, DIAGNOSTICS, on_diagnostics, reliable(100))
 
     def spin_until(done, timeout):
-        deadline = time.monotonic() + timeout
-        while not done() and time.monotonic() < deadline:
-            collector.executor.spin_once(timeout_sec=0.001)
-            forger.spin()
-        return done()
+        return collector.spin_until(done, timeout, also=forger.spin)
 
     track, plant, pid = node_params(scenario)
     nodes = [
@@ -149,8 +144,8 @@ def run_next_to_forger(tmp_path, same_domain):
     try:
         # The forger's publishers are matched (same domain) or not (another) before the run.
         wanted = 2 if same_domain else 1
-        assert spin_until(lambda: collector.node.count_publishers(ACTUATOR_FORCE_COMMAND) >= wanted
-                          and collector.node.count_publishers(TRACK_IRREGULARITY) >= wanted, 30)
+        collector.wait_for_publishers({ACTUATOR_FORCE_COMMAND: wanted, TRACK_IRREGULARITY: wanted},
+                                      DISCOVERY_S, nodes, also=forger.spin)
         spin_until(lambda: False, 2.0)
         others = collector.node.count_publishers(ACTUATOR_FORCE_COMMAND)
         proc = NodeProcess(WAGON_PLANT, dict(plant, wait_for_subscribers=2), tmp_path, domain)

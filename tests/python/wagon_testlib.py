@@ -160,13 +160,17 @@ class Rclpy:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
 
-    def spin_until(self, done, timeout):
+    def spin_until(self, done, timeout, also=None):
+        """Spins until `done()` or `timeout` s; `also()`, if given, runs after every spin (e.g. a
+        second node's work in the same thread)."""
         deadline = time.monotonic() + timeout
         while not done() and time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.02)
+            self.executor.spin_once(timeout_sec=0.02 if also is None else 0.001)
+            if also is not None:
+                also()
         return done()
 
-    def wait_for_publishers(self, wanted, timeout, nodes=()):
+    def wait_for_publishers(self, wanted, timeout, nodes=(), also=None):
         """Spins until rclpy's graph has at least `wanted[topic]` publishers of every topic.
 
         On time-out the error says what rclpy did see (nodes, topics, counts) and ends with the
@@ -184,7 +188,7 @@ class Rclpy:
         # here were just started and hold no state yet, so after a third of the time they are
         # started once more, as new participants, with a warning that pytest's summary shows.
         stalled_after = timeout / 3 if nodes else timeout
-        if self.spin_until(found, stalled_after):
+        if self.spin_until(found, stalled_after, also):
             return
         if nodes:
             warnings.warn(
@@ -194,7 +198,7 @@ class Rclpy:
             )
             for n in nodes:
                 n.restart()
-            if self.spin_until(found, timeout - stalled_after):
+            if self.spin_until(found, timeout - stalled_after, also):
                 return
         seen_nodes = sorted(ns.rstrip("/") + "/" + n for n, ns in self.node.get_node_names_and_namespaces())
         seen_topics = sorted(name for name, _ in self.node.get_topic_names_and_types())

@@ -50,6 +50,8 @@ def _python_class(type_name: str) -> tuple[str, str]:
 WAGON_TOPICS = {topic: _python_class(type_name) for topic, type_name in TOPICS.items()}
 
 DEFAULT_DEPTH = 100_000
+# A topic's first message of a run may come this much before the run's first /wagon/state, ns.
+RUN_START_SLACK_NS = 500_000_000
 
 
 def wagon_qos(depth: int = DEFAULT_DEPTH):
@@ -66,12 +68,12 @@ def wagon_qos(depth: int = DEFAULT_DEPTH):
 
 
 class _Segment(FrameBuilder):
-    """One run of one topic, with when each message arrived."""
+    """One run of one topic, with when the middleware received each message (ns since the epoch)."""
 
-    def __init__(self, first_received):
+    def __init__(self, first_received_ns):
         super().__init__()
-        self.first_received = first_received
-        self.received = array("d")
+        self.first_received_ns = first_received_ns
+        self.received = array("q")
 
     def add_received(self, stamp, received, row):
         self.add(stamp, row)
@@ -212,12 +214,17 @@ class Collector:
     def _callback(self, topic):
         data = self._data[topic]
 
-        def on_message(msg):
-            received = time.monotonic()
-            stamp = message_time(msg, time.time_ns())
+        # The middleware's reception time, not the callback's: behind a backlog on one topic,
+        # Python takes another topic's messages long after they came, and the runs are told
+        # apart by when each topic's first message came.
+        def on_message(msg, info):
+            handled = time.monotonic()
+            now_ns = time.time_ns()
+            received = info.get("received_timestamp") or now_ns
+            stamp = message_time(msg, now_ns)
             row = flatten(msg)
             with self._lock:
-                self._last_message = received
+                self._last_message = handled
                 if data.last_stamp is not None and stamp == data.last_stamp:
                     data.duplicates += 1
                     return
@@ -253,16 +260,18 @@ class Collector:
 
     def _segments_of_run(self, run: int) -> dict:
         """topic -> its segment in run ``run`` (runs are the reference topic's stamp sequences; a
-        segment of another topic belongs to the last run that started before it, give or take
-        0.5 s, as the peers answer each step right after the plant publishes it)."""
-        starts = [seg.first_received for seg in self._data[self._reference()].segments]
+        segment of another topic belongs to the last run that started before it, by reception
+        time give or take 0.5 s, as the peers answer each step right after the plant publishes
+        it)."""
+        starts = [seg.first_received_ns for seg in self._data[self._reference()].segments]
         if not starts:
             return {}
         index = range(len(starts))[run]  # IndexError for a run that was not seen
         out = {}
         for t, d in self._data.items():
             for seg in d.segments:
-                k = max([i for i, s0 in enumerate(starts) if s0 <= seg.first_received + 0.5], default=0)
+                k = max([i for i, s0 in enumerate(starts) if s0 <= seg.first_received_ns + RUN_START_SLACK_NS],
+                        default=0)
                 if k == index:
                     out[t] = seg
         return out
@@ -311,10 +320,10 @@ class Collector:
 
     def to_dataframes(self, run: int = -1) -> dict[str, pd.DataFrame]:
         """One DataFrame per topic for run ``run`` (default the latest), in the layout of
-        :func:`wagon_analysis.read_bag` (index ``time`` = sim time in s, flattened fields) with a
-        ``received_monotonic`` column (when the message arrived, ``time.monotonic()``) instead of
-        ``log_time_ns``. A topic without messages in that run gives an empty DataFrame; a run that
-        was not seen raises IndexError."""
+        :func:`wagon_analysis.read_bag` (index ``time`` = sim time in s, flattened fields, and
+        ``log_time_ns``: when the middleware received the message, as a recorder logs it). A
+        topic without messages in that run gives an empty DataFrame; a run that was not seen
+        raises IndexError."""
         with self._lock:
             if not self._data[self._reference()].segments:
                 if run in (0, -1):
@@ -329,9 +338,9 @@ class Collector:
             if t in snapshot:
                 times, received, blocks = snapshot[t]
             else:
-                times, received, blocks = np.zeros(0, np.int64), np.zeros(0), []
+                times, received, blocks = np.zeros(0, np.int64), np.zeros(0, np.int64), []
             df = frame_from_blocks(times, blocks)
-            df["received_monotonic"] = received
+            df["log_time_ns"] = received
             out[t] = df
         return out
 
