@@ -137,9 +137,13 @@ def test_every_parameter_refuses_bad_values_at_start_and_at_runtime(node, tmp_pa
             for label, v, _, words in cases(name, d):
                 r = params.set([Parameter(name=name, value=v)])[0]
                 assert not r.successful, (node, name, label)
-                for w in words:
+                # A parameter read at start only refuses every value at runtime, saying so.
+                for w in [name, "read-only"] if d.read_only else words:
                     assert w in r.reason, (node, name, label, w, r.reason)
                 tried += 1
+            if d.read_only:
+                r = params.set([Parameter(name=name, value=params.get([name])[0])])[0]
+                assert not r.successful and "read-only" in r.reason, (node, name, r.reason)
         after = params.get(list(descriptors))
         assert after == before, "a refused value was kept"
         assert proc.proc.poll() is None, proc.output()

@@ -58,6 +58,22 @@ impl WagonParameters {
         ]
     }
 
+    /// What the parameter `name` of [`WagonParameters::entries`] is, with the paper's symbol
+    /// (empty for a name that is not one).
+    pub fn meaning(name: &str) -> &'static str {
+        match name {
+            "coach_mass" => "m1, the coach (car body) mass",
+            "bogie_mass" => "m2, the bogie frame mass",
+            "wheel_mass" => "m3, the mass of one wheel",
+            "secondary_stiffness" => "k1, the secondary spring stiffness, each side",
+            "secondary_damping" => "c1, the secondary damping, each side",
+            "primary_stiffness" => "k2, the primary spring stiffness, each wheel",
+            "primary_damping" => "c2, the primary damping, each wheel",
+            "wheel_stiffness" => "k3, the wheel–rail contact stiffness, each wheel",
+            _ => "",
+        }
+    }
+
     /// Checks that every mass, stiffness and damping is positive and finite.
     ///
     /// A zero damping would be physically possible, but it is refused so that a typo cannot silently
@@ -123,6 +139,14 @@ impl WagonParameters {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_parameter_says_what_it_is() {
+        for (name, _, _) in WagonParameters::default().entries() {
+            assert!(!WagonParameters::meaning(name).is_empty(), "{name}");
+        }
+        assert_eq!(WagonParameters::meaning("speed"), "");
+    }
 
     #[test]
     fn defaults_are_table_6_1_and_valid() {

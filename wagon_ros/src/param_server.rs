@@ -132,6 +132,10 @@ impl ParamServer {
             };
         }
         match self.inner.decls.iter().find(|d| d.name == name) {
+            Some(d) if d.read_only => Err(format!(
+                "parameter '{name}' of node {} is read-only: the node reads it at start only",
+                self.inner.fqn
+            )),
             Some(d) => d.validate(value),
             None => Err(format!(
                 "node {} has no parameter '{name}' (undeclared parameters are not allowed)",
@@ -259,7 +263,7 @@ impl ParamServer {
             r#type: ptype,
             description,
             additional_constraints,
-            read_only: false,
+            read_only: decl.is_some_and(|d| d.read_only),
             dynamic_typing: false,
             floating_point_range,
             integer_range,

@@ -28,10 +28,11 @@ pub fn declarations() -> Vec<ParamDecl> {
         ParamDecl::new(
             "kp",
             kp,
-            "proportional gain (per m of coach displacement error)",
-        ),
-        ParamDecl::new("ki", ki, "integral gain (per m·s)"),
-        ParamDecl::new("kd", kd, "derivative gain (per m/s)"),
+            "proportional gain, per m of coach displacement error (the paper's)",
+        )
+        .unit("1/m"),
+        ParamDecl::new("ki", ki, "integral gain, per m·s (the paper's)").unit("1/(m·s)"),
+        ParamDecl::new("kd", kd, "derivative gain, per m/s (the paper's)").unit("s/m"),
         ParamDecl::new(
             "output_limit",
             0.0,
@@ -47,14 +48,16 @@ pub fn declarations() -> Vec<ParamDecl> {
         ParamDecl::new(
             "tracking_time",
             0.01,
-            "back_calculation: time constant of the integral tracking the limit (s, > 0)",
+            "back_calculation: time constant of the integral tracking the limit",
         )
+        .unit("s")
         .allow(Allowed::positive()),
         ParamDecl::new(
             "derivative_filter_time",
             0.0,
-            "time constant of the low-pass on the derivative (s, 0: none)",
+            "time constant of the low-pass on the derivative (0: none)",
         )
+        .unit("s")
         .allow(Allowed::non_negative()),
         ParamDecl::new(
             "derivative_on",
@@ -62,18 +65,20 @@ pub fn declarations() -> Vec<ParamDecl> {
             "what the derivative differentiates: error | measurement",
         )
         .allow(Allowed::one_of(&DERIVATIVE_ON)),
-        ParamDecl::new("setpoint", 0.0, "coach displacement held (m)"),
+        ParamDecl::new("setpoint", 0.0, "coach displacement held").unit("m"),
         ParamDecl::new(
             "actuator_gain",
             0.0,
-            "force per unit of PID output (N; 0: 2·secondary_damping, the paper's actuator)",
+            "force per unit of PID output (0: 2·secondary_damping, the paper's actuator)",
         )
+        .unit("N")
         .allow(Allowed::non_negative()),
         ParamDecl::new(
             "secondary_damping",
             c1,
-            "secondary damping c1 of the wagon (N·s/m), for the default actuator gain",
+            "c1, the wagon's secondary damping, for the default actuator gain",
         )
+        .unit("N·s/m")
         .allow(Allowed::positive()),
         ParamDecl::new(
             "feedback",
@@ -84,14 +89,16 @@ pub fn declarations() -> Vec<ParamDecl> {
         ParamDecl::new(
             "leak_cutoff_hz",
             0.0,
-            "high-pass leak of the accelerometer integration (Hz, 0: none)",
+            "high-pass leak of the accelerometer integration (0: none)",
         )
+        .unit("Hz")
         .allow(Allowed::non_negative()),
         ParamDecl::new(
             "control_period",
             0.001,
-            "time step of the first sample (s); later ones use the stamps",
+            "time step of the first sample; later ones use the stamps",
         )
+        .unit("s")
         .check(period)
         .constraint("a positive whole number of nanoseconds"),
     ]
@@ -197,6 +204,17 @@ mod tests {
     use wagon_msgs::topics;
     use wagon_ros::node::resolve_params;
     use wagon_ros::RosArgs;
+
+    #[test]
+    fn the_docs_table_is_the_declarations() {
+        let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/DESIGN.md");
+        wagon_ros::params::check_docs_table(
+            &docs,
+            topics::node_names::PID_CONTROLLER,
+            &declarations(),
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+    }
 
     fn settings(cmdline: &str) -> Result<Settings, String> {
         let args = RosArgs::parse(cmdline.split_whitespace()).map_err(|e| e.to_string())?;

@@ -23,6 +23,8 @@ pub struct TrackKey {
     /// The kinds that use it.
     pub kinds: &'static [&'static str],
     pub description: &'static str,
+    /// SI unit of the value (empty for a word, a count or a ratio).
+    pub unit: &'static str,
 }
 
 pub const MOVING: &[&str] = &["bump", "sine", "measured", "random"];
@@ -33,99 +35,118 @@ pub const TRACK_KEYS: [TrackKey; 19] = [
     TrackKey {
         name: "step_times",
         kinds: &["steps"],
-        description: "steps: time of the step under wheel_11, wheel_12, wheel_21, wheel_22 (s)",
+        description: "steps: time of the step under wheel_11, wheel_12, wheel_21, wheel_22",
+        unit: "s",
     },
     TrackKey {
         name: "amplitudes",
         kinds: &["steps"],
-        description: "steps: height of the step under wheel_11, wheel_12, wheel_21, wheel_22 (m)",
+        description: "steps: height of the step under wheel_11, wheel_12, wheel_21, wheel_22",
+        unit: "m",
     },
     TrackKey {
         name: "height",
         kinds: &["bump"],
-        description: "bump: height at the middle of the cosine bump (m, negative for a dip)",
+        description: "bump: height at the middle of the cosine bump (negative for a dip)",
+        unit: "m",
     },
     TrackKey {
         name: "length",
         kinds: &["bump"],
-        description: "bump: length of the bump along the track (m, > 0)",
+        description: "bump: length of the bump along the track (> 0)",
+        unit: "m",
     },
     TrackKey {
         name: "start",
         kinds: &["bump"],
-        description: "bump: distance along the track where the bump starts (m)",
+        description: "bump: distance along the track where the bump starts",
+        unit: "m",
     },
     TrackKey {
         name: "amplitude",
         kinds: &["sine"],
-        description: "sine: amplitude (m)",
+        description: "sine: amplitude",
+        unit: "m",
     },
     TrackKey {
         name: "wavelength",
         kinds: &["sine"],
-        description: "sine: wavelength along the track (m, > 0)",
+        description: "sine: wavelength along the track (> 0)",
+        unit: "m",
     },
     TrackKey {
         name: "phase",
         kinds: &["sine"],
-        description: "sine: phase at distance 0 (rad)",
+        description: "sine: phase at distance 0",
+        unit: "rad",
     },
     TrackKey {
         name: "path",
         kinds: &["measured"],
         description: "measured: CSV file of distance,height (m, m); a relative path is taken \
                       from the working directory",
+        unit: "",
     },
     TrackKey {
         name: "height_scale",
         kinds: &["measured"],
         description: "measured: factor applied to the file's heights (e.g. 0.001 for mm)",
+        unit: "",
     },
     TrackKey {
         name: "seed",
         kinds: &["random"],
-        description: "random: seed of the random phases (integer >= 0)",
+        description: "random: seed of the random phases",
+        unit: "",
     },
     TrackKey {
         name: "min_wavelength",
         kinds: &["random"],
-        description: "random: shortest wavelength generated (m)",
+        description: "random: shortest wavelength generated",
+        unit: "m",
     },
     TrackKey {
         name: "max_wavelength",
         kinds: &["random"],
-        description: "random: longest wavelength generated (m)",
+        description: "random: longest wavelength generated",
+        unit: "m",
     },
     TrackKey {
         name: "spacing",
         kinds: &["random"],
-        description: "random: sample spacing of the precomputed profile (m)",
+        description: "random: sample spacing of the precomputed profile",
+        unit: "m",
     },
     TrackKey {
         name: "track_length",
         kinds: &["random"],
-        description: "random: length (period) of the generated profile (m)",
+        description: "random: length (period) of the generated profile",
+        unit: "m",
     },
     TrackKey {
         name: "independent_rails",
         kinds: &["random"],
         description: "random: give the right rail its own independent profile",
+        unit: "",
     },
     TrackKey {
         name: "fade_in",
         kinds: &["random"],
-        description: "random: fade the irregularity in over this distance from 0 (m)",
+        description: "random: fade the irregularity in over this distance from 0",
+        unit: "m",
     },
     TrackKey {
         name: "speed",
         kinds: MOVING,
-        description: "bump, sine, measured, random: train speed (m/s, >= 0)",
+        description: "bump, sine, measured, random: train speed (>= 0)",
+        unit: "m/s",
     },
     TrackKey {
         name: "wheel_positions",
         kinds: MOVING,
         description: "bump, sine, measured, random: distance of wheel_11, wheel_12, wheel_21, \
-                      wheel_22 behind the leading wheel (m)",
+                      wheel_22 behind the leading wheel",
+        unit: "m",
     },
 ];
 
@@ -226,7 +247,8 @@ pub fn declarations() -> Result<Vec<ParamDecl>, String> {
         let value = defaults[kind]
             .get(key.name)
             .ok_or_else(|| format!("the crate's {kind} track has no key `{}`", key.name))?;
-        let decl = ParamDecl::new(key.name, param_value(key.name, value)?, key.description);
+        let decl =
+            ParamDecl::new(key.name, param_value(key.name, value)?, key.description).unit(key.unit);
         decls.push(match key.name {
             "step_times" | "amplitudes" | "wheel_positions" => decl
                 .check(four_per_wheel)
@@ -314,6 +336,14 @@ mod tests {
     use wagon_msgs::topics;
     use wagon_ros::node::resolve_params;
     use wagon_ros::RosArgs;
+
+    #[test]
+    fn the_docs_table_is_the_declarations() {
+        let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/DESIGN.md");
+        let decls = declarations().unwrap();
+        wagon_ros::params::check_docs_table(&docs, topics::node_names::TRACK_INPUT, &decls)
+            .unwrap_or_else(|e| panic!("{e}"));
+    }
 
     /// The parameter values a command line gives (no DDS).
     fn values(cmdline: &str) -> Result<std::collections::BTreeMap<String, ParamValue>, String> {

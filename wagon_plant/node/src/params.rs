@@ -10,20 +10,14 @@ use wagon_plant::{Actuator, Coupling, Plant, StateSpace, StepClock, WagonParamet
 use wagon_ros::node::{Allowed, ParamDecl};
 use wagon_ros::params::ParamValue;
 
-/// Parameters that are read once at start (the step grid and the run's shape).
-pub const START_ONLY: [&str; 4] = [
-    "physics_step",
-    "control_period",
-    "stepping",
-    "comfort_window",
-];
-
 pub fn declarations() -> Vec<ParamDecl> {
     let mut decls: Vec<ParamDecl> = WagonParameters::default()
         .entries()
         .iter()
         .map(|&(name, unit, value)| {
-            ParamDecl::new(name, value, format!("{name}, {unit} (Table 6.1 default)"))
+            let meaning = WagonParameters::meaning(name);
+            ParamDecl::new(name, value, format!("{meaning} (Table 6.1)"))
+                .unit(unit)
                 .allow(Allowed::positive())
         })
         .collect();
@@ -31,77 +25,88 @@ pub fn declarations() -> Vec<ParamDecl> {
         ParamDecl::new(
             "coupling",
             Coupling::default().name(),
-            "how the actuator force acts: passive | physical | paper",
+            "how the actuator force acts (docs/DESIGN.md section 2)",
         )
         .allow(Allowed::one_of(&["passive", "physical", "paper"])),
         ParamDecl::new(
             "actuator_bandwidth_hz",
             0.0,
-            "first-order lag of the actuator, Hz (0 = ideal)",
+            "first-order lag of the actuator (0: ideal)",
         )
+        .unit("Hz")
         .allow(Allowed::non_negative()),
-        ParamDecl::new("force_limit", 0.0, "actuator force limit, N (0 = none)")
+        ParamDecl::new("force_limit", 0.0, "actuator force limit (0: none)")
+            .unit("N")
             .allow(Allowed::non_negative()),
         ParamDecl::new(
             "stroke_limit",
             0.0,
-            "actuator stroke limit on |x1 - x2|, m (0 = none)",
+            "actuator stroke limit on |x1 − x2| (0: none)",
         )
+        .unit("m")
         .allow(Allowed::non_negative()),
-        ParamDecl::new("physics_step", 1e-4, "integration step, s (read at start)")
-            .allow(Allowed::positive()),
+        ParamDecl::new("physics_step", 1e-4, "integration step")
+            .unit("s")
+            .allow(Allowed::positive())
+            .read_only(),
         ParamDecl::new(
             "control_period",
             1e-3,
-            "control, sampling and publishing period, s (read at start)",
+            "control, sampling and publishing period",
         )
-        .allow(Allowed::positive()),
-        ParamDecl::new("duration", 20.0, "sim time to run, s (0 = until stopped)")
+        .unit("s")
+        .allow(Allowed::positive())
+        .read_only(),
+        ParamDecl::new("duration", 20.0, "sim time to run (0: until stopped)")
+            .unit("s")
             .allow(Allowed::non_negative()),
-        ParamDecl::new(
-            "stepping",
-            "lockstep",
-            "lockstep | realtime (read at start)",
-        )
-        .allow(Allowed::one_of(&["lockstep", "realtime"])),
-        ParamDecl::new("rate", 1.0, "realtime only: sim seconds per wall second")
+        ParamDecl::new("stepping", "lockstep", "how steps are paced (section 3)")
+            .allow(Allowed::one_of(&["lockstep", "realtime"]))
+            .read_only(),
+        ParamDecl::new("rate", 1.0, "realtime: sim seconds per wall second")
             .allow(Allowed::positive()),
         ParamDecl::new(
             "peer_timeout",
             10.0,
-            "lockstep: give up on a silent peer after this long, s",
+            "give up on a silent peer after this long",
         )
+        .unit("s")
         .allow(Allowed::positive()),
         ParamDecl::new(
             "on_peer_loss",
             "stop",
-            "a peer silent for peer_timeout: stop (with an error naming it) | continue (passive for a lost controller, flat track for a lost track node, with a warning; a peer that answers again rejoins)",
+            "a peer silent for peer_timeout: stop (with an error naming it) or continue (passive for a lost controller, flat track for a lost track node, with a warning; a peer that answers again rejoins)",
         )
         .allow(Allowed::one_of(&["stop", "continue"])),
         ParamDecl::new(
             "startup_timeout",
             60.0,
-            "lockstep: wait this long for the peers' first answer, s",
+            "wait this long for the peers' first answers and for wait_for_subscribers",
         )
+        .unit("s")
         .allow(Allowed::positive()),
         ParamDecl::new(
             "resend_interval",
             0.5,
-            "lockstep: re-publish an unanswered step after this long, s",
+            "lockstep: re-publish an unanswered step after this long",
         )
+        .unit("s")
         .allow(Allowed::positive()),
         ParamDecl::new(
             "busy_wait",
             0.0,
-            "lockstep: poll for the peers' answers for up to this long each step before sleeping until they come, s (0 = sleep at once; keeps a core busy, and is faster where waking a sleeping core is slow, as in VMs)",
+            "lockstep: poll for the peers' answers for up to this long each step before sleeping until they come (0: sleep at once; keeps a core busy, and is faster where waking a sleeping core is slow, as in VMs)",
         )
+        .unit("s")
         .allow(Allowed::non_negative()),
         ParamDecl::new(
             "comfort_window",
             ride_comfort::DEFAULT_COMFORT_WINDOW_S,
-            "/ride/comfort: window of the running comfort figures, s (read at start)",
+            "window of the running /ride/comfort figures",
         )
-        .allow(Allowed::positive()),
+        .unit("s")
+        .allow(Allowed::positive())
+        .read_only(),
         ParamDecl::new(
             "wait_for_subscribers",
             0i64,
@@ -279,8 +284,20 @@ mod tests {
     use std::collections::BTreeMap;
 
     use super::*;
+    use wagon_msgs::topics;
     use wagon_ros::node::resolve_params;
     use wagon_ros::RosArgs;
+
+    #[test]
+    fn the_docs_table_is_the_declarations() {
+        let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/DESIGN.md");
+        wagon_ros::params::check_docs_table(
+            &docs,
+            topics::node_names::WAGON_PLANT,
+            &declarations(),
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+    }
 
     fn values(cmdline: &str) -> BTreeMap<String, ParamValue> {
         let args = RosArgs::parse(cmdline.split_whitespace()).unwrap();

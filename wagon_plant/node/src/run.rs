@@ -11,11 +11,10 @@ use wagon_msgs::msg::Time;
 use wagon_msgs::{topics, wire};
 use wagon_plant::{seconds, Coupling, Plant};
 use wagon_ros::node::Started;
-use wagon_ros::params::ParamValue;
 
 use crate::lockstep::StepWait;
 use crate::outputs::{ComfortMonitor, Outputs};
-use crate::params::{settings, RunParams, Start, START_ONLY};
+use crate::params::{settings, RunParams, Start};
 use crate::peers::Peers;
 use crate::realtime::{self, Latest};
 use crate::round_trips::RoundTrips;
@@ -33,21 +32,10 @@ pub fn run(started: Started) -> Result<(), String> {
         shutdown,
     } = started;
     let initial = settings(|n| node.param(n))?;
-    // `ros2 param set` is refused, with the reason, for a set the plant would not rebuild from,
-    // and for a change of what is read at start only.
-    let at_start: Vec<(&str, Option<ParamValue>)> =
-        START_ONLY.iter().map(|&n| (n, node.param(n))).collect();
+    // `ros2 param set` is refused, with the reason, for a set the plant would not rebuild from
+    // (what is read at start only is declared read-only, and refused by the server).
     node.params()
-        .set_validator(move |candidate| {
-            for (name, value) in &at_start {
-                if candidate.get(*name) != value.as_ref() {
-                    return Err(format!(
-                        "parameter '{name}' is read at start only: restart the node to change it"
-                    ));
-                }
-            }
-            settings(|n| candidate.get(n).cloned()).map(|_| ())
-        })
+        .set_validator(move |candidate| settings(|n| candidate.get(n).cloned()).map(|_| ()))
         .map_err(|e| e.to_string())?;
     let Start {
         clock,
@@ -149,9 +137,6 @@ pub fn run(started: Started) -> Result<(), String> {
                     Err(err) => log::error!(
                         "parameters changed but refused: {err}; keeping the previous plant"
                     ),
-                }
-                for name in START_ONLY {
-                    log::debug!("`{name}` is read at start only");
                 }
                 live = RunParams::from_params(|n| node.params().get(n));
             }

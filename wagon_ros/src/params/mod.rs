@@ -2,13 +2,18 @@
 //! files in the rcl YAML format.
 //!
 //! In modules by concept, everything re-exported here (`wagon_ros::params::X`): `value`
-//! ([`ParamValue`]), `scalar` (typing as rcl does, [`parse_param_value`]) and `file` (params
-//! files, [`ParamsFile`], [`node_pattern_matches`]).
+//! ([`ParamValue`]), `scalar` (typing as rcl does, [`parse_param_value`]), `file` (params
+//! files, [`ParamsFile`], [`node_pattern_matches`]), `decl` (a node's declared parameters,
+//! [`ParamDecl`]) and `table` (their table in the docs, [`markdown_table`]).
 
+mod decl;
 mod file;
 mod scalar;
+mod table;
 mod value;
 
+pub use decl::{Allowed, ParamCheck, ParamDecl};
 pub use file::{node_pattern_matches, NodeParams, ParamsFile};
 pub use scalar::parse_param_value;
+pub use table::{check_docs_table, markdown_table};
 pub use value::ParamValue;
