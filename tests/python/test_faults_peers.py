@@ -112,7 +112,7 @@ def test_realtime_controller_loss(peer, tmp_path, policy):
         # be delivering older messages).
         lost_at = float(re.search(r"\(t = ([0-9.]+) s\) after [0-9.]+ s: continuing passive", plant.output()).group(1))
         lost_ns = round(lost_at * 1e9)
-        wait_for(peer, lambda: sum(stamp_ns(f.header) > lost_ns for f in forces) > 50, 10,
+        wait_for(peer, lambda: sum(stamp_ns(f.header) > lost_ns for f in forces) > 50, 30,
                  "no forces while passive", plant)
         assert all(f.wrench.force.z == 0.0 for f in forces if stamp_ns(f.header) > lost_ns)
         _, _, gains = node_params(scenario)
@@ -120,8 +120,10 @@ def test_realtime_controller_loss(peer, tmp_path, policy):
         again = NodeProcess(PID_CONTROLLER, gains, tmp_path / "restarted", peer.domain)
         others.append(again)
         wait_for(peer, lambda: "answers again" in plant.output(), 30, "no rejoin", plant, again)
-        forces.clear()
-        wait_for(peer, lambda: any(f.wrench.force.z != 0.0 for f in forces), 10, "no force after rejoin", plant)
+        rejoined_at = float(re.search(r"answers again at t = ([0-9.]+) s", plant.output()).group(1))
+        rejoined_ns = round(rejoined_at * 1e9)
+        wait_for(peer, lambda: any(f.wrench.force.z != 0.0 for f in forces if stamp_ns(f.header) >= rejoined_ns), 30,
+                 "no force after rejoin", plant)
         assert plant.proc.poll() is None, plant.output()
     finally:
         stop(others + [plant])

@@ -65,7 +65,10 @@ class NodeProcess:
         self.log_path = tmp_path / f"{name}.log"
         params_path = tmp_path / f"{name}.params.yaml"
         params_path.write_text(yaml.safe_dump({f"/{name}": {"ros__parameters": params}}))
-        full_env = dict(os.environ, ROS_DOMAIN_ID=str(domain), RUST_LOG="info")
+        # WAGON_TEST_RUST_LOG: the nodes' log filter, e.g. "info,rustdds::rtps::writer=debug" to see
+        # how each writer serves each reader.
+        log_filter = os.environ.get("WAGON_TEST_RUST_LOG", "info")
+        full_env = dict(os.environ, ROS_DOMAIN_ID=str(domain), RUST_LOG=log_filter)
         full_env.update(env or {})
         self._argv = [*prefix, binary(name), "--ros-args", "--params-file", str(params_path), *extra_args]
         self._env = full_env
@@ -164,10 +167,21 @@ class Rclpy:
         """Spins until `done()` or `timeout` s; `also()`, if given, runs after every spin (e.g. a
         second node's work in the same thread)."""
         deadline = time.monotonic() + timeout
-        while not done() and time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.02 if also is None else 0.001)
-            if also is not None:
-                also()
+        while not done():
+            now = time.monotonic()
+            if now >= deadline:
+                break
+            # Take what is ready for up to 10 ms before asking `done()` again: spin_once takes one
+            # message, and a check that scans what was collected (or reads a node's log) after
+            # each one falls behind a 1 kHz topic on a loaded machine, until the reader's history
+            # is full and the writer repairs it a few samples at a time.
+            until = min(now + 0.01, deadline)
+            while True:
+                self.executor.spin_once(timeout_sec=0.001 if also is not None else 0.005)
+                if also is not None:
+                    also()
+                if time.monotonic() >= until:
+                    break
         return done()
 
     def wait_for_publishers(self, wanted, timeout, nodes=(), also=None):
