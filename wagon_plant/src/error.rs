@@ -24,6 +24,20 @@ pub enum PlantError {
         reason: &'static str,
         value: f64,
     },
+    /// A vehicle parameter is out of its physical range (other than not being positive), or the
+    /// vehicle's geometry is impossible.
+    #[error("vehicle parameter `{name}` {reason}, got {value}")]
+    InvalidVehicle {
+        name: &'static str,
+        reason: &'static str,
+        value: f64,
+    },
+    /// A vehicle description gives no preset and leaves a parameter out.
+    #[error("vehicle parameter `{name}` is missing and no `preset` gives it")]
+    MissingParameter { name: &'static str },
+    /// A fixed-size stepper was asked to hold a model with a different number of states.
+    #[error("a {expected}-state stepper cannot hold a {actual}-state model (`bending_frequency_hz` > 0 adds 2 states)")]
+    StateCount { expected: usize, actual: usize },
     /// An input to the plant is not finite.
     #[error("plant input `{name}` must be finite, got {value}")]
     NonFiniteInput { name: &'static str, value: f64 },

@@ -8,6 +8,11 @@
 //!
 //! The crate is pure numerics: no ROS, no I/O. [`Plant`] is the one stepper every front end uses (the
 //! in-process `wagon simulate` and the `wagon_plant` ROS 2 node), so that both give the same samples.
+//!
+//! [`two_bogie`] is the larger model of issue 14: a car body (bounce, pitch and optionally its first
+//! bending mode) on two bogies (bounce, pitch) and four wheelsets, 20 or 22 states, with the
+//! Manchester benchmark coach (Iwnicki 1998) and the paper's Table 6.1 bodies as presets; see its
+//! module documentation for the degrees of freedom and where each preset value comes from.
 
 mod actuator;
 mod clock;
@@ -16,6 +21,7 @@ mod modal;
 mod model;
 mod parameters;
 mod plant;
+pub mod two_bogie;
 
 pub use actuator::Actuator;
 pub use clock::{seconds, StepClock};
