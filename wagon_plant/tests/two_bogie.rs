@@ -93,8 +93,10 @@ fn manchester_modes_are_named_by_what_moves() {
         ]
     );
     assert!(names[6..].iter().all(|&n| n == "wheelsets"));
-    // The in-phase bogie bounce pushes the car body's bounce, the lower of the pair.
-    assert_eq!(names[2], "bogie_bounce_in_phase");
+    // NumPy's eigenvectors (`np.linalg.eig` in the same script) agree: at 7.3567 Hz the bogies
+    // bounce against each other (with the car body pitching), at 7.3723 Hz together (bouncing).
+    assert_eq!(names[2], "bogie_bounce_anti_phase");
+    assert_eq!(names[3], "bogie_bounce_in_phase");
 }
 
 #[test]
