@@ -17,6 +17,11 @@
 //! with bending. The inputs are the four rail heights under wheelsets 1..4 and the two actuator
 //! forces, front and rear bogie ([`TWO_BOGIE_INPUT_NAMES`]).
 //!
+//! Preset values: `manchester` is the Manchester benchmark coach (Iwnicki, Vehicle System Dynamics
+//! 30, 1998) in the vertical plane, both sides summed; `paper_coach` is the paper's Table 6.1
+//! ([`crate::WagonParameters::default`]) with secondary 2·k1, 2·c1 per bogie, primary k2, c2 and
+//! contact k3 per wheelset, on the Manchester geometry and inertias ([`VehiclePreset`] says why).
+//!
 //! [`VehicleParameters`] holds the vehicle (presets [`VehiclePreset::Manchester`] and
 //! [`VehiclePreset::PaperCoach`]), [`TwoBogieModel`] its M, C, K and A, B, [`TwoBogieStepper`]
 //! the exact zero-order-hold stepping, [`TwoBogieResponse`] what is observed, and
