@@ -12,11 +12,13 @@ mb, ib, lb, mw = 2615.0, 1476.0, 1.28, 1813.0
 kp, cp, ks, cs, kh = 2.4e6, 8.0e3, 0.86e6, 40.0e3, 2.5e9
 
 
-
 def root():
     # First non-zero root of cosh(x) cos(x) = 1 by bisection.
     lo, hi = 4.5, 5.0
-    f = lambda x: np.cosh(x) * np.cos(x) - 1.0
+
+    def f(x):
+        return np.cosh(x) * np.cos(x) - 1.0
+
     for _ in range(200):
         mid = 0.5 * (lo + hi)
         if f(lo) * f(mid) <= 0:
@@ -38,7 +40,9 @@ def modes(fb, zeta=0.02):
     names = ["zc", "tc"] + (["q"] if bend else []) + ["zb1", "tb1", "zb2", "tb2", "w1", "w2", "w3", "w4"]
     ix = {n: i for i, n in enumerate(names)}
     n = len(names)
-    M = np.zeros((n, n)); C = np.zeros((n, n)); K = np.zeros((n, n))
+    M = np.zeros((n, n))
+    C = np.zeros((n, n))
+    K = np.zeros((n, n))
     for name, m in [("zc", mc), ("tc", ic), ("zb1", mb), ("tb1", ib), ("zb2", mb), ("tb2", ib),
                     ("w1", mw), ("w2", mw), ("w3", mw), ("w4", mw)]:
         M[ix[name], ix[name]] = m
@@ -52,21 +56,27 @@ def modes(fb, zeta=0.02):
         K[:] += k * np.outer(g, g)
         C[:] += c * np.outer(g, g)
 
-    for zb, tb, x in [("zb1", "tb1", lc), ("zb2", "tb2", -lc)]:
-        g = np.zeros(n); g[ix["zc"]] = 1; g[ix["tc"]] = x; g[ix[zb]] = -1
+    for zb, x in [("zb1", lc), ("zb2", -lc)]:
+        g = np.zeros(n)
+        g[ix["zc"]] = 1
+        g[ix["tc"]] = x
+        g[ix[zb]] = -1
         if bend:
             g[ix["q"]] = shape(x)
         element(g, ks, cs)
     for w, zb, tb, s in [("w1", "zb1", "tb1", lb), ("w2", "zb1", "tb1", -lb),
                          ("w3", "zb2", "tb2", lb), ("w4", "zb2", "tb2", -lb)]:
-        g = np.zeros(n); g[ix[zb]] = 1; g[ix[tb]] = s; g[ix[w]] = -1
+        g = np.zeros(n)
+        g[ix[zb]] = 1
+        g[ix[tb]] = s
+        g[ix[w]] = -1
         element(g, kp, cp)
         K[ix[w], ix[w]] += kh
     Mi = np.linalg.inv(M)
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ C]])
     lam = np.linalg.eigvals(A)
-    lam = sorted([l for l in lam if l.imag > 0], key=abs)
-    return [(abs(l) / (2 * np.pi), -l.real / abs(l)) for l in lam]
+    lam = sorted([p for p in lam if p.imag > 0], key=abs)
+    return [(abs(p) / (2 * np.pi), -p.real / abs(p)) for p in lam]
 
 
 for fb in [0.0, 9.0]:
