@@ -1,0 +1,76 @@
+//! The params files `wagon run` gives the nodes (and `wagon params` prints) hold only what the
+//! nodes declare, with the declared types and allowed values: each built-in scenario's file,
+//! for every run, resolved against the real declarations of the three nodes, as each node
+//! resolves it at start (docs/DESIGN.md section 3).
+
+use launch_scripts::run::params_file;
+use launch_scripts::scenario::Scenario;
+use wagon_msgs::topics::node_names;
+use wagon_ros::node::resolve_params;
+use wagon_ros::{ParamDecl, RosArgs};
+
+fn nodes() -> Vec<(&'static str, Vec<ParamDecl>)> {
+    vec![
+        (
+            node_names::WAGON_PLANT,
+            wagon_plant_node::params::declarations(),
+        ),
+        (
+            node_names::PID_CONTROLLER,
+            pid_controller_node::params::declarations(),
+        ),
+        (
+            node_names::TRACK_INPUT,
+            track_input_node::params::declarations().unwrap(),
+        ),
+    ]
+}
+
+fn check(scenario_path: &str) {
+    let scenario = Scenario::load(scenario_path).unwrap();
+    let dir = std::env::temp_dir().join(format!(
+        "wagon_params_declared_{}_{}",
+        std::process::id(),
+        scenario.name
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    for run in &scenario.runs {
+        let path = dir.join(format!("{}.yaml", run.name));
+        std::fs::write(&path, params_file(&scenario, run, 1, 0.0).unwrap()).unwrap();
+        let path = path.display().to_string();
+        let args = RosArgs::parse(["--ros-args", "--params-file", path.as_str()]).unwrap();
+        for (node, decls) in nodes() {
+            let (_, warnings) = resolve_params(&decls, &args, &format!("/{node}"))
+                .unwrap_or_else(|e| panic!("{scenario_path}, run {}: /{node}: {e}", run.name));
+            assert!(
+                warnings.is_empty(),
+                "{scenario_path}, run {}: /{node}: {warnings:?}",
+                run.name
+            );
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_paper_scenarios_params_are_what_the_nodes_declare() {
+    check("paper");
+}
+
+#[test]
+fn every_scenario_files_params_are_what_the_nodes_declare() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut checked = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "yaml") {
+            check(&path.display().to_string());
+            checked += 1;
+        }
+    }
+    assert!(
+        checked >= 2,
+        "{checked} scenario files in {}",
+        dir.display()
+    );
+}
