@@ -16,7 +16,7 @@ use std::sync::OnceLock;
 
 use common::{bin_dir, check, columns, rows, temp_dir, wagon};
 use serde_json::Value;
-use wagon_bag_analysis::{analyze_bags, analyze_to, AnalyzeArgs, BagRun};
+use wagon_bag_analysis::{analyze_bags, analyze_to, AnalyzeOptions, BagRun};
 
 const STEPS: u64 = 20_000;
 
@@ -79,8 +79,8 @@ fn paper() -> &'static Paper {
     })
 }
 
-fn args(bag: &Path) -> AnalyzeArgs {
-    AnalyzeArgs {
+fn args(bag: &Path) -> AnalyzeOptions {
+    AnalyzeOptions {
         bag: bag.to_owned(),
         compare: None,
         plot: None,
@@ -92,7 +92,7 @@ fn args(bag: &Path) -> AnalyzeArgs {
     }
 }
 
-fn analyze(a: &AnalyzeArgs) -> String {
+fn analyze(a: &AnalyzeOptions) -> String {
     let mut out = Vec::new();
     analyze_to(a, &mut out).unwrap_or_else(|e| panic!("analyze {}: {e}", a.bag.display()));
     String::from_utf8(out).unwrap()

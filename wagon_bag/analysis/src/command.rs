@@ -1,4 +1,4 @@
-//! The command `wagon_bag analyze` ([`AnalyzeArgs`], [`run`]) and its outputs: the table, JSON,
+//! The command `wagon_bag analyze` ([`AnalyzeOptions`], [`run`]) and its outputs: the table, JSON,
 //! CSV and the plots.
 
 use super::*;
@@ -6,37 +6,52 @@ use super::*;
 /// Default settling band when neither the bag nor `--band` gives one, m (the scenarios' default).
 pub const DEFAULT_SETTLING_BAND: f64 = 0.02;
 
-/// `wagon_bag analyze`: the figures of a recorded run.
-#[derive(Debug, Clone, PartialEq, clap::Args)]
-pub struct AnalyzeArgs {
+/// Default window of the running comfort figures, s: that of the plant's `/ride/comfort`.
+pub use ride_comfort::DEFAULT_COMFORT_WINDOW_S;
+
+/// What to analyse, and how ([`run`], [`analyze_bags`], [`analyze_to`]): the options of
+/// `wagon_bag analyze`, whose command line (`wagon_bag_cli`) fills them in.
+/// [`AnalyzeOptions::new`] gives the defaults of the command.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnalyzeOptions {
     /// The bag: a rosbag2 directory (or an .mcap file) of a wagon run.
-    #[arg(value_name = "BAG")]
     pub bag: PathBuf,
     /// A second bag (e.g. the controlled run) to compare with the first, side by side with the
-    /// improvement of this one over BAG in percent.
-    #[arg(long, value_name = "OTHER_BAG")]
+    /// improvement of this one over `bag` in percent.
     pub compare: Option<PathBuf>,
     /// Draw the paper's figures (coach and bogie displacement, velocity and acceleration against
     /// time, coach-acceleration PSD) of the bag(s) as PNG files into this directory.
-    #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
     /// Write each bag's samples as CSV into this directory (`<run>.csv`, the columns of
     /// `wagon simulate --trace-csv`).
-    #[arg(long, value_name = "DIR")]
     pub csv: Option<PathBuf>,
-    /// Measure settling times from this sim time on, s (default: the bag's `settle_after`, else 0).
-    #[arg(long, value_name = "S")]
+    /// Measure settling times from this sim time on, s (`None`: the bag's `settle_after`, else 0).
     pub settle_after: Option<f64>,
-    /// Half-width of the settling band, m (default: the bag's `settling_band`, else 0.02).
-    #[arg(long, value_name = "M")]
+    /// Half-width of the settling band, m (`None`: the bag's `settling_band`, else
+    /// [`DEFAULT_SETTLING_BAND`]).
     pub band: Option<f64>,
     /// Window of the running comfort figures, s: those of the last window of the run, as the
-    /// plant's last `/ride/comfort` message has them with the same `comfort_window`.
-    #[arg(long, value_name = "S", default_value_t = ride_comfort::DEFAULT_COMFORT_WINDOW_S)]
+    /// plant's last `/ride/comfort` message has them with the same `comfort_window`. Default
+    /// [`DEFAULT_COMFORT_WINDOW_S`].
     pub comfort_window: f64,
     /// Print the figures as JSON (the `runs` and `improvement_percent` of `wagon simulate --json`).
-    #[arg(long)]
     pub json: bool,
+}
+
+impl AnalyzeOptions {
+    /// Analyses `bag` with the defaults of `wagon_bag analyze`.
+    pub fn new(bag: impl Into<PathBuf>) -> Self {
+        AnalyzeOptions {
+            bag: bag.into(),
+            compare: None,
+            plot: None,
+            csv: None,
+            settle_after: None,
+            band: None,
+            comfort_window: DEFAULT_COMFORT_WINDOW_S,
+            json: false,
+        }
+    }
 }
 
 /// A bag read for the command, with the settling it was analysed with.
@@ -116,7 +131,7 @@ pub fn json_report(runs: &[AnalyzedRun], figures_written: &[PathBuf]) -> Result<
 }
 
 /// Reads the bag(s) of `args`, writes CSVs and figures if asked, and returns what was analysed.
-pub fn analyze_bags(args: &AnalyzeArgs) -> Result<(Vec<AnalyzedRun>, Vec<PathBuf>)> {
+pub fn analyze_bags(args: &AnalyzeOptions) -> Result<(Vec<AnalyzedRun>, Vec<PathBuf>)> {
     if !(args.comfort_window.is_finite() && args.comfort_window > 0.0) {
         return Err(AnalyzeError::Usage(format!(
             "--comfort-window {}: must be a finite number of seconds > 0",
@@ -186,7 +201,7 @@ pub fn analyze_bags(args: &AnalyzeArgs) -> Result<(Vec<AnalyzedRun>, Vec<PathBuf
 
 /// Writes the report of `args` (table or JSON) to `out`; notes on what the bags lacked go to
 /// stderr.
-pub fn analyze_to(args: &AnalyzeArgs, out: &mut dyn Write) -> Result<()> {
+pub fn analyze_to(args: &AnalyzeOptions, out: &mut dyn Write) -> Result<()> {
     let (runs, written) = analyze_bags(args)?;
     for r in &runs {
         for n in r.data.notes() {
@@ -252,7 +267,7 @@ pub fn analyze_to(args: &AnalyzeArgs, out: &mut dyn Write) -> Result<()> {
 }
 
 /// `wagon_bag analyze`: prints the report of `args` on stdout.
-pub fn run(args: &AnalyzeArgs) -> Result<()> {
+pub fn run(args: &AnalyzeOptions) -> Result<()> {
     let stdout = std::io::stdout();
     let mut lock = stdout.lock();
     analyze_to(args, &mut lock)?;

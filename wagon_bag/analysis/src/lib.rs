@@ -8,8 +8,9 @@
 //! `wagon simulate` prints, computed by the same code from the same series. So for a run recorded
 //! by `wagon run`, `analyze` gives `wagon simulate`'s numbers bit for bit.
 //!
-//! * [`AnalyzeArgs`] / [`run`]: the command (`BAG [--compare OTHER_BAG] [--plot DIR] [--csv DIR]
-//!   [--settle-after S] [--band M] [--json]`).
+//! * [`AnalyzeOptions`] / [`run`]: the command (`BAG [--compare OTHER_BAG] [--plot DIR] [--csv DIR]
+//!   [--settle-after S] [--band M] [--json]`), its options as a plain struct; the command line
+//!   that fills them in is `wagon_bag_cli`'s.
 //! * [`BagRun`]: a bag opened as a wagon run: its [`RunInfo`] (from `metadata.yaml` `custom_data`,
 //!   which `wagon run` writes), its control period and the topics it has; [`BagRun::read`] gives
 //!   the [`RunData`].

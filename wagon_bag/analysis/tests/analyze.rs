@@ -12,7 +12,7 @@ use std::process::Command;
 
 use ride_comfort::report::{improvements, table, BodySignals, RunFigures, TraceCsv, TraceRow};
 use wagon_bag::{BagWriter, TopicSpec, WriterOptions};
-use wagon_bag_analysis::{analyze_bags, analyze_to, AnalyzeArgs, AnalyzeError, BagRun, RunInfo};
+use wagon_bag_analysis::{analyze_bags, analyze_to, AnalyzeError, AnalyzeOptions, BagRun, RunInfo};
 use wagon_msgs::cdr::serialize;
 use wagon_msgs::msg::{Clock, Time};
 use wagon_msgs::topics::{self, BODY_NAMES};
@@ -264,8 +264,8 @@ fn direct_csv(path: &Path, r: &Run) {
     csv.finish().unwrap();
 }
 
-fn args(bag: &Path) -> AnalyzeArgs {
-    AnalyzeArgs {
+fn args(bag: &Path) -> AnalyzeOptions {
+    AnalyzeOptions {
         bag: bag.to_owned(),
         compare: None,
         plot: None,
@@ -277,7 +277,7 @@ fn args(bag: &Path) -> AnalyzeArgs {
     }
 }
 
-fn output(a: &AnalyzeArgs) -> Result<String, AnalyzeError> {
+fn output(a: &AnalyzeOptions) -> Result<String, AnalyzeError> {
     let mut out = Vec::new();
     analyze_to(a, &mut out)?;
     Ok(String::from_utf8(out).unwrap())

@@ -13,8 +13,9 @@
 //! `record` and `play` are ROS 2 nodes (`/wagon_recorder`, `/wagon_player`): the standard
 //! `--ros-args` section (remaps, `__node:=`, `__ns:=`, parameters) and `ROS_DOMAIN_ID` /
 //! `ROS_AUTOMATIC_DISCOVERY_RANGE` apply. See `wagon_bag_transport::record` and
-//! `wagon_bag_transport::play`. One file per command; the format is `wagon_bag`, the DDS side
-//! `wagon_bag_transport`, the figures `wagon_bag_analysis`.
+//! `wagon_bag_transport::play`. One file per command, each with its clap `Args` (turned into the
+//! plain options of its library: `RecordOptions`, `PlayOptions`, `AnalyzeOptions`); the format is
+//! `wagon_bag`, the DDS side `wagon_bag_transport`, the figures `wagon_bag_analysis`.
 
 mod analyze;
 mod info;
@@ -43,12 +44,12 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Record topics into a bag (node /wagon_recorder) until Ctrl-C, SIGTERM or --max-duration.
-    Record(wagon_bag_transport::record::RecordArgs),
+    Record(record::RecordArgs),
     /// Republish a bag with its original timing (node /wagon_player).
-    Play(wagon_bag_transport::play::PlayArgs),
+    Play(play::PlayArgs),
     /// The figures of a recorded wagon run (peak, RMS and settling per body, comfort indices),
     /// optionally against a second bag, and the paper's figures as PNG.
-    Analyze(wagon_bag_analysis::AnalyzeArgs),
+    Analyze(analyze::AnalyzeArgs),
     /// Recover a bag whose recorder was killed (no index, no metadata.yaml), or salvage a bag with
     /// corrupted chunks: every complete, intact chunk goes into a new bag; the original is not
     /// touched.
@@ -71,9 +72,9 @@ fn main() -> ExitCode {
     };
     let cli = Cli::parse_from(&ros_args.user_args);
     let result = match cli.command {
-        Command::Record(args) => record::run(&args, &ros_args),
-        Command::Play(args) => play::run(&args, &ros_args),
-        Command::Analyze(args) => analyze::run(&args),
+        Command::Record(args) => record::run(args, &ros_args),
+        Command::Play(args) => play::run(args, &ros_args),
+        Command::Analyze(args) => analyze::run(args),
         Command::Recover(args) => recover::run(&args),
         Command::Info(args) => info::run(&args),
     };

@@ -1,10 +1,112 @@
-//! `wagon_bag record`: the recorder node (`wagon_bag_transport::record`) and its summary.
+//! `wagon_bag record`: its command line ([`RecordArgs`], into
+//! `wagon_bag_transport::record::RecordOptions`), the recorder node
+//! (`wagon_bag_transport::record`) and its summary.
 
-use wagon_bag_transport::record::{RecordArgs, StopReason};
+use std::path::PathBuf;
+
+use wagon_bag::{Compression, DEFAULT_CHUNK_SIZE};
+use wagon_bag_transport::args::{non_negative, positive};
+use wagon_bag_transport::record::{RecordOptions, StopReason};
+use wagon_bag_transport::record::{
+    DEFAULT_FLUSH_INTERVAL_S, DEFAULT_POLLING_INTERVAL_MS, DEFAULT_READER_DEPTH,
+};
 use wagon_ros::RosArgs;
 
-pub fn run(args: &RecordArgs, ros_args: &RosArgs) -> crate::Result {
-    let s = wagon_bag_transport::record::run(args, ros_args)?;
+/// `wagon_bag record`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RecordArgs {
+    /// The bag directory to write (default `rosbag2_YYYY_MM_DD-HH_MM_SS`, as ros2 bag record).
+    #[arg(short = 'o', long, value_name = "DIR")]
+    pub output: Option<PathBuf>,
+    /// Topics to record (resolved like a node's topics: relative names under `/`).
+    #[arg(long, num_args = 1.., value_name = "TOPIC")]
+    pub topics: Vec<String>,
+    /// Record every topic discovered, also those that appear while recording.
+    #[arg(short = 'a', long)]
+    pub all: bool,
+    /// With --all, also record /rosout and /parameter_events.
+    #[arg(long)]
+    pub include_internal: bool,
+    /// With --all, also record hidden topics (a name token starting with `_`).
+    #[arg(long)]
+    pub include_hidden_topics: bool,
+    /// Chunk compression.
+    #[arg(long, value_name = "none|zstd|lz4", default_value = compression_name(RecordOptions::default().compression), value_parser = parse_compression)]
+    pub compression: Compression,
+    /// Replace the output directory if it exists and is not empty.
+    #[arg(long)]
+    pub overwrite: bool,
+    /// Stop after this many seconds (default: until SIGINT/SIGTERM).
+    #[arg(long, value_name = "S", value_parser = positive)]
+    pub max_duration: Option<f64>,
+    /// Finish the open chunk once it is this old, so that it reaches the file (0: by size only).
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_FLUSH_INTERVAL_S, value_parser = non_negative)]
+    pub flush_interval: f64,
+    /// Finish a chunk once it holds this many bytes of records.
+    #[arg(long, value_name = "BYTES", default_value_t = DEFAULT_CHUNK_SIZE)]
+    pub chunk_size: u64,
+    /// History depth of each topic's reader.
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_READER_DEPTH)]
+    pub reader_depth: usize,
+    /// How often to look for new topics and publishers, ms.
+    #[arg(long, value_name = "MS", default_value_t = DEFAULT_POLLING_INTERVAL_MS)]
+    pub polling_interval: u64,
+}
+
+impl From<RecordArgs> for RecordOptions {
+    fn from(a: RecordArgs) -> Self {
+        let RecordArgs {
+            output,
+            topics,
+            all,
+            include_internal,
+            include_hidden_topics,
+            compression,
+            overwrite,
+            max_duration,
+            flush_interval,
+            chunk_size,
+            reader_depth,
+            polling_interval,
+        } = a;
+        RecordOptions {
+            output,
+            topics,
+            all,
+            include_internal,
+            include_hidden_topics,
+            compression,
+            overwrite,
+            max_duration,
+            flush_interval,
+            chunk_size,
+            reader_depth,
+            polling_interval,
+        }
+    }
+}
+
+/// The name `--compression` takes for `c` (what [`parse_compression`] reads back).
+fn compression_name(c: Compression) -> &'static str {
+    match c {
+        Compression::None => "none",
+        c => c.mcap_name(),
+    }
+}
+
+fn parse_compression(s: &str) -> Result<Compression, String> {
+    match s.to_ascii_lowercase().as_str() {
+        "none" | "" => Ok(Compression::None),
+        "zstd" => Ok(Compression::Zstd),
+        "lz4" => Ok(Compression::Lz4),
+        _ => Err(format!(
+            "unknown compression `{s}`; expected none, zstd or lz4"
+        )),
+    }
+}
+
+pub fn run(args: RecordArgs, ros_args: &RosArgs) -> crate::Result {
+    let s = wagon_bag_transport::record::run(&args.into(), ros_args)?;
     let m = &s.metadata;
     println!(
         "recorded {} messages on {} topics ({:.3} s) into {}{}",
@@ -21,4 +123,32 @@ pub fn run(args: &RecordArgs, ros_args: &RosArgs) -> crate::Result {
         println!("lost {n} messages on {topic}: published, never received");
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arguments() {
+        assert_eq!(parse_compression("zstd"), Ok(Compression::Zstd));
+        assert_eq!(parse_compression("LZ4"), Ok(Compression::Lz4));
+        assert_eq!(parse_compression("none"), Ok(Compression::None));
+        assert!(parse_compression("gzip").unwrap_err().contains("gzip"));
+        for c in [Compression::None, Compression::Zstd, Compression::Lz4] {
+            assert_eq!(parse_compression(compression_name(c)), Ok(c));
+        }
+    }
+
+    #[test]
+    fn the_defaults_are_those_of_the_library() {
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            record: RecordArgs,
+        }
+        use clap::Parser;
+        let a = Cli::try_parse_from(["record"]).unwrap();
+        assert_eq!(RecordOptions::from(a.record), RecordOptions::default());
+    }
 }

@@ -1,6 +1,9 @@
-//! Command-line values shared by the `wagon_bag` and `wagon` subcommands (clap `value_parser`s):
-//! one parser per kind of number, so that every option refuses bad values alike. clap names the
-//! option in its error (`invalid value '-1' for '--busy-wait <SECONDS>': ...`).
+//! The number parsers of the command-line options of `wagon_bag` and `wagon`: one per kind of
+//! number, so that every option refuses bad values alike. Plain functions, text to number or a
+//! message naming the value; the executables give them to clap as `value_parser`s (clap then
+//! names the option in its error: `invalid value '-1' for '--busy-wait <SECONDS>': ...`). This
+//! crate does not use them itself and does not depend on clap: they are here because both
+//! executables depend on it.
 
 /// A finite number > 0.
 pub fn positive(s: &str) -> Result<f64, String> {

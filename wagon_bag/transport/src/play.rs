@@ -14,8 +14,9 @@
 //!   leave within tens of microseconds of their time on an idle machine. Each is stamped with
 //!   the current time as source timestamp, as rosbag2's player does.
 //! * `--clock [HZ]` publishes `rosgraph_msgs/Clock` on `/clock` with the bag time
-//!   (`start + elapsed × rate`) at HZ (default 100); `--clock 0` publishes it once before each
-//!   message, with that message's log time. A `/clock` topic in the bag is then not played.
+//!   (`start + elapsed × rate`) at HZ (default [`DEFAULT_CLOCK_HZ`]); `--clock 0` publishes it
+//!   once before each message, with that message's log time. A `/clock` topic in the bag is then
+//!   not played.
 //! * Before starting, the player waits (at most `--wait-for-subscribers` seconds) until every
 //!   topic it will publish on has a subscriber, so that the first messages are not published
 //!   before anyone listens. At the end it waits (at most 5 s) for reliable readers to
@@ -39,7 +40,6 @@ use wagon_ros::ros2_client::qos::{Reliability, WhenFull};
 use wagon_ros::ros2_client::QosProfile;
 use wagon_ros::{context_from_env, RosArgs};
 
-use crate::args::{non_negative, positive};
 use wagon_bag::qos::{Durability, History, Liveliness};
 use wagon_bag::reader::{Bag, ReadOptions};
 use wagon_bag::Qos;
@@ -56,31 +56,53 @@ const SETTLE: Duration = Duration::from_millis(200);
 /// At the end, how long to wait for reliable readers to acknowledge the last messages.
 const ACK_WAIT: Duration = Duration::from_secs(5);
 
-/// `wagon_bag play`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct PlayArgs {
+/// Default playback speed factor.
+pub const DEFAULT_RATE: f64 = 1.0;
+
+/// Default time skipped from the start of the bag, s.
+pub const DEFAULT_START_OFFSET_S: f64 = 0.0;
+
+/// Rate of `/clock` when it is asked for without one (`--clock`), Hz.
+pub const DEFAULT_CLOCK_HZ: f64 = 100.0;
+
+/// Default longest wait for every played topic to have a subscriber, s.
+pub const DEFAULT_WAIT_FOR_SUBSCRIBERS_S: f64 = 5.0;
+
+/// What to play, and how ([`run`]): the options of `wagon_bag play`, whose command line
+/// (`wagon_bag_cli`) fills them in. [`PlayOptions::new`] gives the defaults of the command.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlayOptions {
     /// The bag: a bag directory (ours or rosbag2's) or an .mcap file.
     pub bag: PathBuf,
-    /// Playback speed factor (2: twice as fast).
-    #[arg(short, long, default_value_t = 1.0, value_parser = positive)]
+    /// Playback speed factor (2: twice as fast), > 0. Default [`DEFAULT_RATE`].
     pub rate: f64,
     /// Play the bag again and again, until SIGINT/SIGTERM.
-    #[arg(short = 'l', long = "loop")]
     pub looping: bool,
-    /// Only these topics (names as in the bag).
-    #[arg(long, num_args = 1.., value_name = "TOPIC")]
+    /// Only these topics (names as in the bag); empty: all.
     pub topics: Vec<String>,
-    /// Skip this many seconds from the start of the bag.
-    #[arg(long, value_name = "S", default_value_t = 0.0, value_parser = non_negative)]
+    /// Skip this many seconds from the start of the bag. Default [`DEFAULT_START_OFFSET_S`].
     pub start_offset: f64,
-    /// Publish /clock (rosgraph_msgs/Clock) with the bag time at HZ (default 100; 0: once
-    /// before each message). Give the bag first when using it without a value.
-    #[arg(long, value_name = "HZ", num_args = 0..=1, default_missing_value = "100", value_parser = non_negative)]
+    /// Publish /clock (rosgraph_msgs/Clock) with the bag time at this rate, Hz (0: once before
+    /// each message; `None`: no /clock).
     pub clock: Option<f64>,
     /// Wait at most this long (s) for every played topic to have a subscriber before starting
-    /// (0: do not wait).
-    #[arg(long, value_name = "S", default_value_t = 5.0, value_parser = non_negative)]
+    /// (0: do not wait). Default [`DEFAULT_WAIT_FOR_SUBSCRIBERS_S`].
     pub wait_for_subscribers: f64,
+}
+
+impl PlayOptions {
+    /// Plays `bag` with the defaults of `wagon_bag play`.
+    pub fn new(bag: impl Into<PathBuf>) -> Self {
+        PlayOptions {
+            bag: bag.into(),
+            rate: DEFAULT_RATE,
+            looping: false,
+            topics: Vec::new(),
+            start_offset: DEFAULT_START_OFFSET_S,
+            clock: None,
+            wait_for_subscribers: DEFAULT_WAIT_FOR_SUBSCRIBERS_S,
+        }
+    }
 }
 
 /// What a playback did.
@@ -189,7 +211,7 @@ impl ClockOut {
 }
 
 /// Plays a bag as `args` says. Logs what it publishes on; returns what it did.
-pub fn run(args: &PlayArgs, ros_args: &RosArgs) -> Result<PlaySummary, Box<dyn Error>> {
+pub fn run(args: &PlayOptions, ros_args: &RosArgs) -> Result<PlaySummary, Box<dyn Error>> {
     let bag = Bag::open(&args.bag)?;
     let context = context_from_env()?;
     let mut node = WagonNode::new(&context, ros_args, topics::node_names::WAGON_PLAYER, &[])?;
@@ -467,30 +489,5 @@ mod tests {
         assert_eq!(q.lifespan, None, "offers disagree on the lifespan");
         let q = playback_qos(&[best_effort]);
         assert_eq!(q.reliability, Reliability::BestEffort);
-    }
-
-    #[test]
-    fn arguments() {
-        #[derive(clap::Parser)]
-        struct Cli {
-            #[command(flatten)]
-            play: PlayArgs,
-        }
-        use clap::Parser;
-        let a = Cli::try_parse_from(["play", "bag", "--rate", "2", "--clock"]).unwrap();
-        assert_eq!((a.play.rate, a.play.clock), (2.0, Some(100.0)));
-        assert_eq!(a.play.wait_for_subscribers, 5.0);
-        for (option, bad) in [
-            ("--rate", "0"),
-            ("--start-offset", "-1"),
-            ("--clock", "nan"),
-        ] {
-            let arg = format!("{option}={bad}");
-            let e = Cli::try_parse_from(["play", "bag", &arg])
-                .err()
-                .unwrap()
-                .to_string();
-            assert!(e.contains(option) && e.contains(&format!("`{bad}`")), "{e}");
-        }
     }
 }

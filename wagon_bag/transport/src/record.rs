@@ -51,7 +51,6 @@ use wagon_ros::ros2_client::qos::{Durability, Reliability};
 use wagon_ros::ros2_client::QosProfile;
 use wagon_ros::{context_from_env, RosArgs};
 
-use crate::args::{non_negative, positive};
 use crate::sample::{topic_spec, write_sample, BagTopics};
 use wagon_bag::metadata::BagMetadata;
 use wagon_bag::writer::{BagWriter, Compression, TopicId, WriterOptions, DEFAULT_CHUNK_SIZE};
@@ -59,58 +58,63 @@ use wagon_bag::writer::{BagWriter, Compression, TopicId, WriterOptions, DEFAULT_
 /// Default history depth of the recorder's readers (see the [module docs](self)).
 pub const DEFAULT_READER_DEPTH: usize = 100_000;
 
+/// Default age at which the open chunk is finished so that it reaches the file, s.
+pub const DEFAULT_FLUSH_INTERVAL_S: f64 = 1.0;
+
+/// Default interval between looks for new topics and publishers, ms.
+pub const DEFAULT_POLLING_INTERVAL_MS: u64 = 100;
+
 /// ROS topics `--all` does not record unless asked: every node publishes them.
 pub const INTERNAL_TOPICS: [&str; 2] = ["/rosout", "/parameter_events"];
 
-/// `wagon_bag record`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct RecordArgs {
-    /// The bag directory to write (default `rosbag2_YYYY_MM_DD-HH_MM_SS`, as ros2 bag record).
-    #[arg(short = 'o', long, value_name = "DIR")]
+/// What to record, and how ([`run`]): the options of `wagon_bag record`, whose command line
+/// (`wagon_bag_cli`) fills them in. [`Default`] gives the defaults of the command.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordOptions {
+    /// The bag directory to write (`None`: [`default_bag_name`], as ros2 bag record).
     pub output: Option<PathBuf>,
     /// Topics to record (resolved like a node's topics: relative names under `/`).
-    #[arg(long, num_args = 1.., value_name = "TOPIC")]
     pub topics: Vec<String>,
     /// Record every topic discovered, also those that appear while recording.
-    #[arg(short = 'a', long)]
     pub all: bool,
-    /// With --all, also record /rosout and /parameter_events.
-    #[arg(long)]
+    /// With `all`, also record /rosout and /parameter_events ([`INTERNAL_TOPICS`]).
     pub include_internal: bool,
-    /// With --all, also record hidden topics (a name token starting with `_`).
-    #[arg(long)]
+    /// With `all`, also record hidden topics (a name token starting with `_`).
     pub include_hidden_topics: bool,
     /// Chunk compression.
-    #[arg(long, value_name = "none|zstd|lz4", default_value = "none", value_parser = parse_compression)]
     pub compression: Compression,
     /// Replace the output directory if it exists and is not empty.
-    #[arg(long)]
     pub overwrite: bool,
-    /// Stop after this many seconds (default: until SIGINT/SIGTERM).
-    #[arg(long, value_name = "S", value_parser = positive)]
+    /// Stop after this many seconds (`None`: until SIGINT/SIGTERM).
     pub max_duration: Option<f64>,
-    /// Finish the open chunk once it is this old, so that it reaches the file (0: by size only).
-    #[arg(long, value_name = "S", default_value_t = 1.0, value_parser = non_negative)]
+    /// Finish the open chunk once it is this old, s, so that it reaches the file (0: by size
+    /// only). Default [`DEFAULT_FLUSH_INTERVAL_S`].
     pub flush_interval: f64,
-    /// Finish a chunk once it holds this many bytes of records.
-    #[arg(long, value_name = "BYTES", default_value_t = DEFAULT_CHUNK_SIZE)]
+    /// Finish a chunk once it holds this many bytes of records. Default [`DEFAULT_CHUNK_SIZE`].
     pub chunk_size: u64,
-    /// History depth of each topic's reader.
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_READER_DEPTH)]
+    /// History depth of each topic's reader. Default [`DEFAULT_READER_DEPTH`].
     pub reader_depth: usize,
-    /// How often to look for new topics and publishers, ms.
-    #[arg(long, value_name = "MS", default_value_t = 100)]
+    /// How often to look for new topics and publishers, ms. Default
+    /// [`DEFAULT_POLLING_INTERVAL_MS`].
     pub polling_interval: u64,
 }
 
-fn parse_compression(s: &str) -> Result<Compression, String> {
-    match s.to_ascii_lowercase().as_str() {
-        "none" | "" => Ok(Compression::None),
-        "zstd" => Ok(Compression::Zstd),
-        "lz4" => Ok(Compression::Lz4),
-        _ => Err(format!(
-            "unknown compression `{s}`; expected none, zstd or lz4"
-        )),
+impl Default for RecordOptions {
+    fn default() -> Self {
+        RecordOptions {
+            output: None,
+            topics: Vec::new(),
+            all: false,
+            include_internal: false,
+            include_hidden_topics: false,
+            compression: Compression::default(),
+            overwrite: false,
+            max_duration: None,
+            flush_interval: DEFAULT_FLUSH_INTERVAL_S,
+            chunk_size: DEFAULT_CHUNK_SIZE,
+            reader_depth: DEFAULT_READER_DEPTH,
+            polling_interval: DEFAULT_POLLING_INTERVAL_MS,
+        }
     }
 }
 
@@ -291,7 +295,7 @@ fn keep(
 
 /// Records as `args` says until SIGINT/SIGTERM or `--max-duration`. Logs what it subscribes
 /// to; returns what it wrote.
-pub fn run(args: &RecordArgs, ros_args: &RosArgs) -> Result<RecordSummary, Box<dyn Error>> {
+pub fn run(args: &RecordOptions, ros_args: &RosArgs) -> Result<RecordSummary, Box<dyn Error>> {
     if args.topics.is_empty() && !args.all {
         return Err("nothing to record: name topics with --topics or record all with --all".into());
     }
@@ -596,11 +600,7 @@ mod tests {
     }
 
     #[test]
-    fn arguments() {
-        assert_eq!(parse_compression("zstd"), Ok(Compression::Zstd));
-        assert_eq!(parse_compression("LZ4"), Ok(Compression::Lz4));
-        assert_eq!(parse_compression("none"), Ok(Compression::None));
-        assert!(parse_compression("gzip").unwrap_err().contains("gzip"));
+    fn default_bag_name_is_that_of_ros2_bag_record() {
         let name = default_bag_name().to_string_lossy().into_owned();
         assert!(name.starts_with("rosbag2_") && name.len() == "rosbag2_2025_01_01-00_00_00".len());
     }
