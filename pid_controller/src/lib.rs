@@ -6,6 +6,8 @@
 //! - [`CoachMotionEstimator`]: coach velocity and displacement from the coach accelerometer.
 //! - [`SuspensionController`]: the two composed, with the actuator gain that turns the PID output
 //!   into a force command. The in-process simulation and the `pid_controller` node both use it.
+//! - [`Skyhook`], [`ModalSkyhook`]: skyhook damping of the two-bogie coach from its floor
+//!   accelerometers, per bogie or per car-body mode.
 //! - [`ziegler_nichols`]: finds the ultimate gain and period of the loop and the classic rules' gains.
 //!
 //! Pure numerics: no ROS, no I/O.
@@ -14,9 +16,13 @@ mod controller;
 mod error;
 mod estimator;
 mod pid;
+mod skyhook;
 pub mod ziegler_nichols;
 
 pub use controller::{Feedback, SuspensionController, SuspensionControllerConfig};
 pub use error::ControlError;
 pub use estimator::CoachMotionEstimator;
 pub use pid::{AntiWindup, DerivativeOn, Pid, PidConfig, PidGains, PidTerms, PAPER_GAINS};
+pub use skyhook::{
+    ModalSkyhook, ModalSkyhookConfig, Skyhook, SkyhookConfig, DEFAULT_SKYHOOK_LEAK_CUTOFF_HZ,
+};
