@@ -11,6 +11,8 @@
 //!
 //! The nodes do the same over DDS, so a run over DDS gives these steps exactly.
 //!
+//! [`TwoBogieClosedLoop`] is the same loop for the two-bogie coach with skyhook control.
+//!
 //! ```
 //! use pid_controller::{SuspensionController, SuspensionControllerConfig};
 //! use track_input::TrackConfig;
@@ -32,6 +34,13 @@
 //! assert!(peak > 0.0);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+
+mod two_bogie;
+
+pub use two_bogie::{
+    two_bogie_track, two_bogie_wheel_positions, FloorFigures, TwoBogieClosedLoop,
+    TwoBogieController, TwoBogieFigures, TwoBogieRecord, TwoBogieStep,
+};
 
 use pid_controller::{ControlError, SuspensionController};
 use track_input::Track;

@@ -1,0 +1,335 @@
+//! The two-bogie coach's closed loop in one process: the exact-ZOH plant
+//! ([`wagon_plant::two_bogie`]), one track profile under its four wheelsets and a skyhook (or no)
+//! controller on its two actuators, stepped at the control period.
+//!
+//! Each control step k follows the lockstep protocol of [`crate::ClosedLoop`]: the floor
+//! accelerometers give their sample of the period that ended at t_k, the track the rail heights at
+//! t_k, the controller the actuator forces of step k, and the plant integrates to t_{k+1} with
+//! both held. An accelerometer sample is the mean floor acceleration over the period, which is
+//! exactly the change of the floor velocity over the period divided by it: no physics sub-step
+//! needs to be watched.
+//!
+//! ```
+//! use wagon_plant::two_bogie::{TwoBogieModel, VehicleParameters, ZohStepper20};
+//! use wagon_plant::StepClock;
+//! use wagon_sim::{two_bogie_track, TwoBogieClosedLoop, TwoBogieController};
+//! use track_input::PsdConfig;
+//!
+//! let vehicle = VehicleParameters::manchester();
+//! let clock = StepClock::new(1e-3, 1e-4)?;
+//! let stepper = ZohStepper20::new(TwoBogieModel::new(vehicle)?, clock.physics_step())?;
+//! let track = two_bogie_track(&vehicle, PsdConfig::Fra { class: 4 }, 7, 40.0)?;
+//! let mut closed_loop =
+//!     TwoBogieClosedLoop::new(stepper, TwoBogieController::Passive, track, clock, None)?;
+//! let record = closed_loop.run(0.2)?;
+//! assert_eq!(record.steps(), 200);
+//! assert!(record.figures()?.floor[1].wb_rms >= 0.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use pid_controller::{ControlError, ModalSkyhook, Skyhook};
+use ride_comfort::{rms, weighted_rms, ComfortError, Weighting};
+use track_input::{PsdConfig, Track, TrackConfig, TrackError};
+use wagon_plant::two_bogie::{TwoBogieInputs, VehicleParameters, ZohStepper20, BOGIE_COUNT};
+use wagon_plant::StepClock;
+
+use crate::LoopError;
+
+/// Floor points watched, in [`wagon_plant::two_bogie::FLOOR_POINT_NAMES`] order.
+const FLOOR_POINTS: usize = 3;
+/// Index of the floor points above the front and rear bogies.
+const FLOOR_ABOVE_BOGIE: [usize; BOGIE_COUNT] = [0, 2];
+
+/// Distance of each wheelset behind the leading one, m, for [`track_input::MovingTrack`]: the
+/// wheelsets sit at x = +l_c+l_b, +l_c−l_b, −l_c+l_b, −l_c−l_b, so wheelset i sees the profile
+/// (x_lead − x_i)/speed after wheelset 1.
+pub fn two_bogie_wheel_positions(vehicle: &VehicleParameters) -> [f64; 4] {
+    let (lc, lb) = (vehicle.bogie_half_spacing, vehicle.half_wheelbase);
+    let lead = lc + lb;
+    [lc + lb, lc - lb, -lc + lb, -lc - lb].map(|x| lead - x)
+}
+
+/// A random track from `psd` (seed `seed`, every other setting the crate's default: 1 … 100 m
+/// wavelengths, 5000 m of profile, the same profile on both rails) passed over at `speed` m/s by
+/// the four wheelsets of `vehicle`.
+pub fn two_bogie_track(
+    vehicle: &VehicleParameters,
+    psd: PsdConfig,
+    seed: u64,
+    speed: f64,
+) -> Result<Track, TrackError> {
+    match TrackConfig::random(psd, seed) {
+        TrackConfig::Random {
+            psd,
+            seed,
+            min_wavelength,
+            max_wavelength,
+            spacing,
+            track_length,
+            independent_rails,
+            fade_in,
+            ..
+        } => TrackConfig::Random {
+            psd,
+            seed,
+            min_wavelength,
+            max_wavelength,
+            spacing,
+            track_length,
+            independent_rails,
+            fade_in,
+            speed,
+            wheel_positions: two_bogie_wheel_positions(vehicle),
+        },
+        other => other,
+    }
+    .build()
+}
+
+/// What drives the two actuators.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TwoBogieController {
+    /// No actuator force: the passive coach.
+    Passive,
+    /// Per-bogie skyhook.
+    Skyhook(Skyhook),
+    /// Bounce/pitch skyhook.
+    ModalSkyhook(ModalSkyhook),
+}
+
+impl TwoBogieController {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Passive => "passive",
+            Self::Skyhook(_) => "skyhook",
+            Self::ModalSkyhook(_) => "modal_skyhook",
+        }
+    }
+
+    fn update(&mut self, accelerations: [f64; 2], dt: f64) -> Result<[f64; 2], ControlError> {
+        match self {
+            Self::Passive => Ok([0.0; 2]),
+            Self::Skyhook(c) => c.update(accelerations, dt),
+            Self::ModalSkyhook(c) => c.update(accelerations, dt),
+        }
+    }
+}
+
+/// What the loop observes at one control step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TwoBogieStep {
+    pub step: u64,
+    /// Sim time t_k, s.
+    pub time: f64,
+    /// Rail height under wheelsets 1..4 from t_k on, m.
+    pub rail_heights: [f64; 4],
+    /// Accelerometer sample of the floor at front, centre, rear: the mean acceleration over the
+    /// period that ended at t_k (0 at step 0: the coach starts at rest), m/s².
+    pub floor_acceleration: [f64; FLOOR_POINTS],
+    /// Actuator forces applied from t_k on (front, rear), N.
+    pub actuator_forces: [f64; BOGIE_COUNT],
+}
+
+/// The two-bogie closed loop; see the module documentation.
+#[derive(Debug, Clone)]
+pub struct TwoBogieClosedLoop {
+    stepper: ZohStepper20,
+    controller: TwoBogieController,
+    track: Track,
+    clock: StepClock,
+    force_limit: Option<f64>,
+    previous_floor_velocity: [f64; FLOOR_POINTS],
+    next: u64,
+}
+
+impl TwoBogieClosedLoop {
+    /// A loop at step 0. The stepper's step should be `clock.physics_step()` (normally new: at
+    /// rest); the track's wheel positions those of [`two_bogie_wheel_positions`]. `force_limit`
+    /// (N, > 0) is the ideal actuator's saturation, applied on top of any controller limit.
+    pub fn new(
+        stepper: ZohStepper20,
+        controller: TwoBogieController,
+        track: Track,
+        clock: StepClock,
+        force_limit: Option<f64>,
+    ) -> Result<Self, LoopError> {
+        if let Some(limit) = force_limit {
+            if !(limit.is_finite() && limit > 0.0) {
+                return Err(LoopError::Control(ControlError::InvalidSetting {
+                    name: "force_limit",
+                    expected: "a positive finite number",
+                    value: limit,
+                }));
+            }
+        }
+        let response = stepper.response();
+        Ok(Self {
+            previous_floor_velocity: response.floor.map(|f| f.velocity),
+            stepper,
+            controller,
+            track,
+            clock,
+            force_limit,
+            next: 0,
+        })
+    }
+
+    pub fn stepper(&self) -> &ZohStepper20 {
+        &self.stepper
+    }
+
+    pub fn controller(&self) -> &TwoBogieController {
+        &self.controller
+    }
+
+    pub fn clock(&self) -> &StepClock {
+        &self.clock
+    }
+
+    /// Observes step k, computes its forces and advances the plant to t_{k+1}.
+    pub fn step(&mut self) -> Result<TwoBogieStep, LoopError> {
+        let k = self.next;
+        let time = self.clock.time(k);
+        let period = self.clock.period();
+        let velocity = self.stepper.response().floor.map(|f| f.velocity);
+        let floor_acceleration: [f64; FLOOR_POINTS] =
+            std::array::from_fn(|i| (velocity[i] - self.previous_floor_velocity[i]) / period);
+        let commands = self
+            .controller
+            .update(FLOOR_ABOVE_BOGIE.map(|i| floor_acceleration[i]), period)?;
+        let actuator_forces = match self.force_limit {
+            Some(l) => commands.map(|f| f.clamp(-l, l)),
+            None => commands,
+        };
+        let rail_heights = self.track.rail_heights(time);
+        self.stepper.advance(
+            &TwoBogieInputs {
+                rail_heights,
+                actuator_forces,
+            },
+            self.clock.substeps(),
+        )?;
+        self.previous_floor_velocity = velocity;
+        self.next = k + 1;
+        Ok(TwoBogieStep {
+            step: k,
+            time,
+            rail_heights,
+            floor_acceleration,
+            actuator_forces,
+        })
+    }
+
+    /// Takes `clock.steps_for(duration)` steps and records them.
+    pub fn run(&mut self, duration: f64) -> Result<TwoBogieRecord, LoopError> {
+        let n = self.clock.steps_for(duration) as usize;
+        let mut record = TwoBogieRecord {
+            sample_rate_hz: 1.0 / self.clock.period(),
+            floor_acceleration: std::array::from_fn(|_| Vec::with_capacity(n)),
+            actuator_forces: std::array::from_fn(|_| Vec::with_capacity(n)),
+        };
+        for _ in 0..n {
+            let step = self.step()?;
+            for (series, a) in record
+                .floor_acceleration
+                .iter_mut()
+                .zip(step.floor_acceleration)
+            {
+                series.push(a);
+            }
+            for (series, f) in record.actuator_forces.iter_mut().zip(step.actuator_forces) {
+                series.push(f);
+            }
+        }
+        Ok(record)
+    }
+}
+
+/// The series a run records, one sample per control step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TwoBogieRecord {
+    /// The control rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Floor accelerometer samples at front, centre, rear, m/s².
+    pub floor_acceleration: [Vec<f64>; FLOOR_POINTS],
+    /// Actuator forces (front, rear), N.
+    pub actuator_forces: [Vec<f64>; BOGIE_COUNT],
+}
+
+/// Comfort figures of one floor point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FloorFigures {
+    /// RMS of the acceleration, m/s².
+    pub rms: f64,
+    /// RMS of the EN 12299 Wb-weighted acceleration, m/s².
+    pub wb_rms: f64,
+}
+
+/// The figures of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TwoBogieFigures {
+    /// Front, centre, rear floor.
+    pub floor: [FloorFigures; FLOOR_POINTS],
+    /// RMS actuator force (front, rear), N.
+    pub force_rms: [f64; BOGIE_COUNT],
+}
+
+impl TwoBogieRecord {
+    /// Control steps recorded.
+    pub fn steps(&self) -> usize {
+        self.floor_acceleration[0].len()
+    }
+
+    /// RMS and Wb-weighted RMS (EN 12299 Wb filter at the control rate, from rest, over the whole
+    /// record) of each floor point, and the RMS actuator forces.
+    pub fn figures(&self) -> Result<TwoBogieFigures, ComfortError> {
+        let mut floor = [FloorFigures {
+            rms: 0.0,
+            wb_rms: 0.0,
+        }; FLOOR_POINTS];
+        for (figures, a) in floor.iter_mut().zip(&self.floor_acceleration) {
+            *figures = FloorFigures {
+                rms: rms(a),
+                wb_rms: weighted_rms(a, self.sample_rate_hz, Weighting::Wb)?,
+            };
+        }
+        Ok(TwoBogieFigures {
+            floor,
+            force_rms: std::array::from_fn(|b| rms(&self.actuator_forces[b])),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wheelsets_lead_front_to_rear() {
+        let v = VehicleParameters::manchester();
+        let positions = two_bogie_wheel_positions(&v);
+        for (p, expected) in positions.into_iter().zip([0.0, 2.56, 19.0, 21.56]) {
+            assert!((p - expected).abs() < 1e-12, "{positions:?}");
+        }
+    }
+
+    #[test]
+    fn a_bad_force_limit_is_refused_by_name() {
+        let v = VehicleParameters::manchester();
+        let clock = StepClock::new(1e-3, 1e-4).unwrap();
+        let stepper = ZohStepper20::new(
+            wagon_plant::two_bogie::TwoBogieModel::new(v).unwrap(),
+            clock.physics_step(),
+        )
+        .unwrap();
+        let err = TwoBogieClosedLoop::new(
+            stepper,
+            TwoBogieController::Passive,
+            Track::paper(),
+            clock,
+            Some(0.0),
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("force_limit"), "{err}");
+    }
+}
