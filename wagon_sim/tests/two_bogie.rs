@@ -133,3 +133,26 @@ fn the_passive_loop_is_the_plant_stepped_by_hand() {
     }
     assert!(by_hand.state().iter().any(|x| *x != 0.0));
 }
+
+#[test]
+fn the_actuator_limit_bounds_every_force() {
+    let (_, clock, stepper, track) = setup();
+    let limit = 500.0;
+    let skyhook = Skyhook::new(SkyhookConfig {
+        damping: SKYHOOK_DAMPING,
+        ..SkyhookConfig::default()
+    })
+    .unwrap();
+    let mut closed_loop = TwoBogieClosedLoop::new(
+        stepper,
+        TwoBogieController::Skyhook(skyhook),
+        track,
+        clock,
+        Some(limit),
+    )
+    .unwrap();
+    let record = closed_loop.run(3.0).unwrap();
+    let forces = record.actuator_forces.iter().flatten();
+    assert!(forces.clone().all(|f| f.abs() <= limit));
+    assert!(forces.filter(|f| f.abs() == limit).count() > 0);
+}
