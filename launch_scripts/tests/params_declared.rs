@@ -26,12 +26,13 @@ fn nodes() -> Vec<(&'static str, Vec<ParamDecl>)> {
     ]
 }
 
-fn check(scenario_path: &str) {
+/// Checks the scenario `scenario_path`, writing its files under a directory named `label`
+/// (unique per call: the tests run in parallel, and scenarios may share a name).
+fn check(label: &str, scenario_path: &str) {
     let scenario = Scenario::load(scenario_path).unwrap();
     let dir = std::env::temp_dir().join(format!(
-        "wagon_params_declared_{}_{}",
-        std::process::id(),
-        scenario.name
+        "wagon_params_declared_{}_{label}",
+        std::process::id()
     ));
     std::fs::create_dir_all(&dir).unwrap();
     for run in &scenario.runs {
@@ -54,7 +55,7 @@ fn check(scenario_path: &str) {
 
 #[test]
 fn the_paper_scenarios_params_are_what_the_nodes_declare() {
-    check("paper");
+    check("built_in_paper", "paper");
 }
 
 #[test]
@@ -64,7 +65,8 @@ fn every_scenario_files_params_are_what_the_nodes_declare() {
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "yaml") {
-            check(&path.display().to_string());
+            let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
+            check(&format!("file_{stem}"), &path.display().to_string());
             checked += 1;
         }
     }
