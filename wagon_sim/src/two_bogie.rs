@@ -58,32 +58,17 @@ pub fn two_bogie_track(
     seed: u64,
     speed: f64,
 ) -> Result<Track, TrackError> {
-    match TrackConfig::random(psd, seed) {
-        TrackConfig::Random {
-            psd,
-            seed,
-            min_wavelength,
-            max_wavelength,
-            spacing,
-            track_length,
-            independent_rails,
-            fade_in,
-            ..
-        } => TrackConfig::Random {
-            psd,
-            seed,
-            min_wavelength,
-            max_wavelength,
-            spacing,
-            track_length,
-            independent_rails,
-            fade_in,
-            speed,
-            wheel_positions: two_bogie_wheel_positions(vehicle),
-        },
-        other => other,
+    let mut config = TrackConfig::random(psd, seed);
+    if let TrackConfig::Random {
+        speed: config_speed,
+        wheel_positions,
+        ..
+    } = &mut config
+    {
+        *config_speed = speed;
+        *wheel_positions = two_bogie_wheel_positions(vehicle);
     }
-    .build()
+    config.build()
 }
 
 /// What drives the two actuators.
