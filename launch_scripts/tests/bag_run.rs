@@ -589,6 +589,11 @@ fn ride_comfort_at_the_end_equals_analyze_of_the_bag() {
             assert_eq!(live.label, bag_figures.label, "{run} {body}");
             let pairs = [
                 (live.weighted_rms_wk, bag_figures.weighted_rms_wk),
+                (live.weighted_rms_wb, bag_figures.weighted_rms_wb),
+                (
+                    live.continuous_comfort_cc_z,
+                    bag_figures.continuous_comfort_cc_z,
+                ),
                 (live.sperling_wz.unwrap(), bag_figures.sperling_wz.unwrap()),
                 (live.peak, bag_figures.peak),
                 (live.rms, bag_figures.rms),

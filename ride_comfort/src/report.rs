@@ -40,8 +40,8 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::{
-    peak_abs, rms, settling_time_from, sperling_wz, weighted_rms, ComfortError, ComfortLabel,
-    Weighting,
+    peak_abs, rms, settling_time_from, sperling_wz, weighted_rms, Axis, ComfortError, ComfortLabel,
+    ContinuousComfort, MeanComfort, MeanComfortScale, Weighting, EN12299_WINDOW_S,
 };
 
 /// The bodies the table reports: the coach (what passengers feel) and the bogie frame, by the
@@ -68,6 +68,15 @@ pub struct BodyFigures {
     pub comfort: ComfortLabel,
     /// Sperling ride index Wz (vertical).
     pub sperling_wz: f64,
+    /// EN 12299 Wb-weighted RMS of ẍ, m/s².
+    pub wb_rms: f64,
+    /// The largest EN 12299 continuous comfort of the vertical axis, Cc_z, m/s² (`None`: the
+    /// run is shorter than one 5 s window).
+    pub cc_max: Option<f64>,
+    /// EN 12299's simplified mean comfort N_MV of the vertical axis alone (the vertical term;
+    /// the standard's N_MV adds the lateral and longitudinal ones, which a vertical model has
+    /// not); `None` for a run shorter than 5 s.
+    pub n_mv_vertical: Option<f64>,
 }
 
 impl BodyFigures {
@@ -82,6 +91,15 @@ impl BodyFigures {
         band: f64,
     ) -> Result<Self, ComfortError> {
         let wk_rms = weighted_rms(acceleration, sample_rate, Weighting::Wk)?;
+        let long_enough = acceleration.len() as f64 >= EN12299_WINDOW_S * sample_rate;
+        let (cc_max, n_mv_vertical) = if long_enough {
+            (
+                Some(ContinuousComfort::of(acceleration, sample_rate, Axis::Vertical)?.max()),
+                Some(MeanComfort::vertical(acceleration, sample_rate)?.n_mv),
+            )
+        } else {
+            (None, None)
+        };
         let final_value = displacement.last().copied().unwrap_or(0.0);
         let start = (settle_after * sample_rate).round() as usize;
         Ok(Self {
@@ -99,11 +117,15 @@ impl BodyFigures {
             wk_rms,
             comfort: ComfortLabel::from_weighted_rms(wk_rms)?,
             sperling_wz: sperling_wz(acceleration, sample_rate)?,
+            wb_rms: weighted_rms(acceleration, sample_rate, Weighting::Wb)?,
+            cc_max,
+            n_mv_vertical,
         })
     }
 
-    /// The figures in the order of [`BODY_ROWS`]; settling time NaN when never settled.
-    fn row_values(&self) -> [f64; 7] {
+    /// The figures in the order of [`BODY_ROWS`]; settling time NaN when never settled, the
+    /// EN 12299 block figures NaN for a run shorter than 5 s.
+    fn row_values(&self) -> [f64; 10] {
         [
             self.peak_displacement,
             self.peak_velocity,
@@ -112,19 +134,25 @@ impl BodyFigures {
             self.settling_time.unwrap_or(f64::NAN),
             self.wk_rms,
             self.sperling_wz,
+            self.wb_rms,
+            self.cc_max.unwrap_or(f64::NAN),
+            self.n_mv_vertical.unwrap_or(f64::NAN),
         ]
     }
 }
 
 /// The row labels of a body in [`table`], in the order of [`BodyFigures::row_values`].
-const BODY_ROWS: [&str; 7] = [
+const BODY_ROWS: [&str; 10] = [
     "peak |x| (m)",
     "peak |v| (m/s)",
     PEAK_ACCELERATION_ROW,
     RMS_ACCELERATION_ROW,
-    "settling time (s)",
+    SETTLING_ROW,
     WK_RMS_ROW,
     SPERLING_ROW,
+    WB_RMS_ROW,
+    CC_MAX_ROW,
+    N_MV_VERTICAL_ROW,
 ];
 
 /// The motion of one body over a run, as plain series: one value per sample, the first at t = 0,
@@ -204,6 +232,7 @@ pub struct Improvement {
     pub rms_acceleration: f64,
     pub wk_rms: f64,
     pub sperling_wz: f64,
+    pub wb_rms: f64,
 }
 
 impl Improvement {
@@ -216,6 +245,7 @@ impl Improvement {
             rms_acceleration: p(reference.rms_acceleration, other.rms_acceleration),
             wk_rms: p(reference.wk_rms, other.wk_rms),
             sperling_wz: p(reference.sperling_wz, other.sperling_wz),
+            wb_rms: p(reference.wb_rms, other.wb_rms),
         }
     }
 }
@@ -278,7 +308,17 @@ pub fn table(runs: &[RunFigures]) -> String {
                         .iter()
                         .filter_map(|r| {
                             r.body(name).map(|f| {
-                                format!("ISO 2631 comfort, {}: {}", r.run, f.comfort.as_str())
+                                let en_12299 = f.n_mv_vertical.map_or(String::new(), |n| {
+                                    format!(
+                                        "; EN 12299 mean comfort (vertical term): {}",
+                                        MeanComfortScale::of(n).as_str()
+                                    )
+                                });
+                                format!(
+                                    "ISO 2631 comfort, {}: {}{en_12299}",
+                                    r.run,
+                                    f.comfort.as_str()
+                                )
                             })
                         })
                         .collect(),
@@ -302,8 +342,14 @@ pub const RMS_ACCELERATION_ROW: &str = "RMS a (m/s²)";
 pub const WK_RMS_ROW: &str = "ISO 2631 Wk RMS (m/s²)";
 /// Row label of an EN 12299 Wb-weighted RMS acceleration (m/s²).
 pub const WB_RMS_ROW: &str = "EN 12299 Wb RMS (m/s²)";
+/// Row label of a settling time (s); its missing value reads `not settled`.
+pub const SETTLING_ROW: &str = "settling time (s)";
 /// Row label of Sperling's ride index Wz.
 pub const SPERLING_ROW: &str = "Sperling Wz";
+/// Row label of the largest EN 12299 continuous comfort of the vertical axis (m/s²).
+pub const CC_MAX_ROW: &str = "EN 12299 Cc_z max (m/s²)";
+/// Row label of EN 12299's mean comfort N_MV of the vertical axis alone.
+pub const N_MV_VERTICAL_ROW: &str = "EN 12299 N_MV (vertical)";
 
 /// Which improvement columns a [`FigureTable`] shows (each [`improvement_percent`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -314,7 +360,8 @@ pub enum Comparison {
     EachOverFirst,
 }
 
-/// One row of a [`FigureTable`]: a label and one value per column (NaN shows as `not settled`).
+/// One row of a [`FigureTable`]: a label and one value per column (NaN, a figure the run has
+/// not, shows as `—`, and as `not settled` in the [`SETTLING_ROW`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TableRow {
     pub label: String,
@@ -369,8 +416,13 @@ impl FigureTable {
             let _ = writeln!(out, "{}", section.name);
             for row in &section.rows {
                 let _ = write!(out, "  {:w$}", row.label, w = LABEL_WIDTH - 2);
+                let missing = if row.label == SETTLING_ROW {
+                    "not settled"
+                } else {
+                    "—"
+                };
                 for v in &row.values {
-                    let _ = write!(out, "{:>VALUE_WIDTH$}", format_value(*v));
+                    let _ = write!(out, "{:>VALUE_WIDTH$}", format_value(*v, missing));
                 }
                 for &(reference, other, width) in &compared {
                     let value = |i: usize| row.values.get(i).copied().unwrap_or(f64::NAN);
@@ -392,9 +444,9 @@ impl FigureTable {
     }
 }
 
-fn format_value(v: f64) -> String {
+fn format_value(v: f64, missing: &str) -> String {
     if v.is_nan() {
-        "not settled".to_owned()
+        missing.to_owned()
     } else if v.abs() >= 100.0 {
         format!("{v:.1}")
     } else if v.abs() >= 1.0 {
@@ -552,6 +604,32 @@ mod tests {
         assert_eq!(imp["coach"].peak_displacement, 50.0);
         assert!(improvements(&runs[..1]).is_none());
         assert_eq!(table(&[]), format!("{:26}\n", ""));
+    }
+
+    /// The EN 12299 rows are the library's batch figures of the run; a run shorter than one 5 s
+    /// window has no Cc or N_MV (a dash in the table, not a made-up number).
+    #[test]
+    fn en_12299_figures_are_the_batch_ones_and_need_five_seconds() {
+        let fs = 1000.0;
+        let a: Vec<f64> = (0..12_000)
+            .map(|i| (i as f64 * 0.011).sin() + 0.3 * (i as f64 * 0.05).sin())
+            .collect();
+        let f = BodyFigures::from_series(&a, &a, &a, fs, 0.0, 0.02).unwrap();
+        assert_eq!(f.wb_rms, weighted_rms(&a, fs, Weighting::Wb).unwrap());
+        let cc = ContinuousComfort::of(&a, fs, Axis::Vertical).unwrap();
+        assert_eq!(f.cc_max, Some(cc.max()));
+        let n_mv = MeanComfort::vertical(&a, fs).unwrap().n_mv;
+        assert_eq!(f.n_mv_vertical, Some(n_mv));
+        let short =
+            BodyFigures::from_series(&a[..4_999], &a[..4_999], &a[..4_999], fs, 0.0, 0.02).unwrap();
+        assert_eq!((short.cc_max, short.n_mv_vertical), (None, None));
+        let t = table(&[figures("passive", "passive", 1.0)]);
+        let row = t
+            .lines()
+            .find(|l| l.trim_start().starts_with(N_MV_VERTICAL_ROW));
+        let row = row.unwrap_or_else(|| panic!("no N_MV row in\n{t}"));
+        assert!(row.ends_with('—'), "4 s runs have no N_MV: {row}");
+        assert!(t.contains(WB_RMS_ROW) && t.contains(CC_MAX_ROW), "{t}");
     }
 
     #[test]

@@ -4,6 +4,7 @@ use std::collections::VecDeque;
 
 use serde::Serialize;
 
+use crate::en12299::EN12299_WINDOW_S;
 use crate::error::{check_sample_rate, ComfortError};
 use crate::label::ComfortLabel;
 use crate::sperling::sperling_wz;
@@ -17,9 +18,11 @@ pub const DEFAULT_COMFORT_WINDOW_S: f64 = 5.0;
 /// Comfort figures over the most recent `window_s` seconds of a vertical acceleration
 /// stream (m/s²), for a live `/ride/comfort` topic.
 ///
-/// Push samples as they arrive; ask for figures when you publish. The ISO 2631-1 Wk filter
-/// runs continuously over the whole stream (so there is no filter start-up transient in
-/// each window), and the window keeps both the raw and the Wk-weighted samples. Each getter
+/// Push samples as they arrive; ask for figures when you publish. The ISO 2631-1 Wk and the
+/// EN 12299 Wb filters run continuously over the whole stream (so there is no filter start-up
+/// transient in each window); the window keeps the raw and the Wk-weighted samples, and the
+/// Wb-weighted ones over the window or EN 12299's 5 s, whichever is longer (the continuous
+/// comfort Cc is always the last 5 s, whatever the window). Each getter
 /// recomputes its figure from the window with this crate's batch functions ([`rms`],
 /// [`peak_abs`], [`sperling_wz`]), so a running figure is by construction the batch figure
 /// of the last window.
@@ -30,6 +33,11 @@ pub struct RunningComfort {
     filter: WeightingFilter,
     raw: VecDeque<f64>,
     weighted: VecDeque<f64>,
+    /// Samples in one EN 12299 window.
+    en_12299_len: usize,
+    wb_filter: WeightingFilter,
+    /// The last `max(capacity, en_12299_len)` Wb-weighted samples.
+    wb_weighted: VecDeque<f64>,
 }
 
 impl RunningComfort {
@@ -51,12 +59,16 @@ impl RunningComfort {
             });
         }
         let capacity = samples.round() as usize;
+        let en_12299_len = (EN12299_WINDOW_S * sample_rate_hz).round() as usize;
         Ok(RunningComfort {
             sample_rate_hz,
             capacity,
             filter: WeightingFilter::new(Weighting::Wk, sample_rate_hz)?,
             raw: VecDeque::with_capacity(capacity),
             weighted: VecDeque::with_capacity(capacity),
+            en_12299_len,
+            wb_filter: WeightingFilter::new(Weighting::Wb, sample_rate_hz)?,
+            wb_weighted: VecDeque::with_capacity(capacity.max(en_12299_len)),
         })
     }
 
@@ -81,6 +93,11 @@ impl RunningComfort {
         self.raw.push_back(acceleration_m_s2);
         self.weighted
             .push_back(self.filter.filter_sample(acceleration_m_s2));
+        if self.wb_weighted.len() == self.capacity.max(self.en_12299_len) {
+            self.wb_weighted.pop_front();
+        }
+        self.wb_weighted
+            .push_back(self.wb_filter.filter_sample(acceleration_m_s2));
         Ok(())
     }
 
@@ -89,6 +106,8 @@ impl RunningComfort {
         self.raw.clear();
         self.weighted.clear();
         self.filter.reset();
+        self.wb_weighted.clear();
+        self.wb_filter.reset();
     }
 
     /// Sample rate (Hz).
@@ -125,6 +144,23 @@ impl RunningComfort {
     /// ISO 2631-1 Wk-weighted RMS acceleration over the window (m/s²); 0 if empty.
     pub fn weighted_rms_wk(&self) -> f64 {
         rms(&contiguous(&self.weighted))
+    }
+
+    /// EN 12299 Wb-weighted RMS acceleration over the window (m/s²); 0 if empty.
+    pub fn weighted_rms_wb(&self) -> f64 {
+        self.wb_rms_of_last(self.capacity)
+    }
+
+    /// EN 12299 continuous comfort of the vertical axis, Cc_z: the Wb-weighted RMS of the last
+    /// 5 s (of what has arrived, before 5 s have), m/s².
+    pub fn continuous_comfort_vertical(&self) -> f64 {
+        self.wb_rms_of_last(self.en_12299_len)
+    }
+
+    fn wb_rms_of_last(&self, count: usize) -> f64 {
+        let skip = self.wb_weighted.len().saturating_sub(count);
+        let last: Vec<f64> = self.wb_weighted.iter().skip(skip).copied().collect();
+        rms(&last)
     }
 
     /// ISO 2631-1 Annex C label of [`RunningComfort::weighted_rms_wk`].
@@ -166,6 +202,11 @@ pub struct WindowComfort {
     pub weighted_rms_wk: f64,
     /// ISO 2631-1 Annex C label of `weighted_rms_wk`.
     pub label: ComfortLabel,
+    /// EN 12299 Wb-weighted RMS acceleration over the window, m/s².
+    pub weighted_rms_wb: f64,
+    /// EN 12299 continuous comfort of the vertical axis, Cc_z: the Wb-weighted RMS of the last
+    /// 5 s whatever the window (of fewer samples at the start of a stream), m/s².
+    pub continuous_comfort_cc_z: f64,
     /// Sperling's Wz of the window; `None` below 2 samples.
     pub sperling_wz: Option<f64>,
     /// Peak absolute unweighted acceleration, m/s².
@@ -185,6 +226,8 @@ impl RunningComfort {
             weighted_rms_wk,
             label: ComfortLabel::from_weighted_rms(weighted_rms_wk)
                 .unwrap_or(ComfortLabel::ExtremelyUncomfortable),
+            weighted_rms_wb: self.weighted_rms_wb(),
+            continuous_comfort_cc_z: self.continuous_comfort_vertical(),
             sperling_wz: sperling_wz(&raw, self.sample_rate_hz).ok(),
             peak: peak_abs(&raw),
             rms: rms(&raw),

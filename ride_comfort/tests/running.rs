@@ -4,8 +4,8 @@ mod common;
 
 use common::{rel_err, sine};
 use ride_comfort::{
-    peak_abs, rms, sperling_wz, weighted_rms, ComfortError, ComfortLabel, RunningComfort,
-    Weighting, WeightingFilter,
+    peak_abs, rms, sperling_wz, weighted_rms, Axis, ComfortError, ComfortLabel, ContinuousComfort,
+    RunningComfort, Weighting, WeightingFilter,
 };
 
 /// 30 s of a 3 Hz, 0.8 m/s² sine at 1 kHz through a 10 s window. The running figures must
@@ -47,6 +47,41 @@ fn running_equals_batch_on_last_window() {
         running.label(),
         ComfortLabel::from_weighted_rms(analytic).unwrap()
     );
+}
+
+/// The EN 12299 figures of `/ride/comfort`: the Wb RMS over a 10 s window equals the Wb-filtered
+/// stream's last 10 s, and Cc_z, always the last 5 s, equals the last value of the batch
+/// [`ContinuousComfort`] of the vertical axis — also before a full 5 s, when it covers what has
+/// arrived.
+#[test]
+fn wb_rms_over_the_window_and_cc_over_the_last_five_seconds() {
+    let fs = 1000.0;
+    let x: Vec<f64> = sine(0.8, 1.2, 0.1, fs, 23_000)
+        .iter()
+        .zip(sine(0.3, 9.0, 0.7, fs, 23_000))
+        .map(|(a, b)| a + b)
+        .collect();
+    let mut running = RunningComfort::new(fs, 10.0).unwrap();
+    for &v in &x[..3_000] {
+        running.push(v).unwrap();
+    }
+    let wb = WeightingFilter::new(Weighting::Wb, fs).unwrap().filter(&x);
+    assert!(rel_err(running.continuous_comfort_vertical(), rms(&wb[..3_000])) < 1e-12);
+    for &v in &x[3_000..] {
+        running.push(v).unwrap();
+    }
+    let f = running.figures();
+    assert!(rel_err(f.weighted_rms_wb, rms(&wb[wb.len() - 10_000..])) < 1e-12);
+    let cc = ContinuousComfort::of(&x, fs, Axis::Vertical).unwrap();
+    let last_cc = *cc.value_m_s2.last().unwrap();
+    assert!(
+        rel_err(f.continuous_comfort_cc_z, last_cc) < 1e-12,
+        "{f:?} vs {last_cc}"
+    );
+    // Wb passes 1.2 Hz nearly unweighted but cuts 9 Hz: the figures see the difference.
+    assert!(f.weighted_rms_wb < f.rms && f.weighted_rms_wb != f.weighted_rms_wk);
+    running.reset();
+    assert_eq!(running.continuous_comfort_vertical(), 0.0);
 }
 
 #[test]

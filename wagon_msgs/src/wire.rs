@@ -213,6 +213,10 @@ pub const RIDE_COMFORT_SUFFIX: &str = " ride comfort";
 pub mod comfort_keys {
     pub const WEIGHTED_RMS_WK: &str = "weighted_rms_wk_m_s2";
     pub const LABEL: &str = "comfort_label";
+    /// EN 12299 Wb-weighted RMS over the window.
+    pub const WEIGHTED_RMS_WB: &str = "weighted_rms_wb_m_s2";
+    /// EN 12299 continuous comfort of the vertical axis (the last 5 s).
+    pub const CONTINUOUS_COMFORT_CC_Z: &str = "continuous_comfort_cc_z_m_s2";
     pub const SPERLING_WZ: &str = "sperling_wz";
     pub const PEAK: &str = "peak_m_s2";
     pub const RMS: &str = "rms_m_s2";
@@ -244,6 +248,8 @@ pub fn ride_comfort_message(stamp: Time, bodies: &[(&str, WindowComfort)]) -> Di
                 values: vec![
                     KeyValue::new(WEIGHTED_RMS_WK, number(f.weighted_rms_wk)),
                     KeyValue::new(LABEL, f.label.id()),
+                    KeyValue::new(WEIGHTED_RMS_WB, number(f.weighted_rms_wb)),
+                    KeyValue::new(CONTINUOUS_COMFORT_CC_Z, number(f.continuous_comfort_cc_z)),
                     KeyValue::new(SPERLING_WZ, f.sperling_wz.map_or("nan".into(), number)),
                     KeyValue::new(PEAK, number(f.peak)),
                     KeyValue::new(RMS, number(f.rms)),
@@ -260,7 +266,9 @@ pub fn ride_comfort_message(stamp: Time, bodies: &[(&str, WindowComfort)]) -> Di
 }
 
 /// (stamp ns, per body its name and figures) of a `/ride/comfort` message; statuses that are not
-/// ride comfort (other nodes may share a diagnostics topic) are skipped.
+/// ride comfort (other nodes may share a diagnostics topic) are skipped. The EN 12299 values
+/// (Wb RMS, Cc_z) came later than the others: a status without them (a bag recorded before)
+/// reads as NaN there, so old bags still analyse.
 pub fn parse_ride_comfort(
     msg: &DiagnosticArray,
 ) -> Result<(u64, Vec<(String, WindowComfort)>), WireError> {
@@ -284,10 +292,14 @@ pub fn parse_ride_comfort(
                 .map(|kv| kv.value.as_str())
                 .ok_or_else(|| bad(key, "is missing".into()))
         };
-        let number = |key: &'static str| -> Result<f64, WireError> {
-            let v = text(key)?;
+        let parse_number = |key: &'static str, v: &str| -> Result<f64, WireError> {
             v.parse::<f64>()
                 .map_err(|_| bad(key, format!("is `{v}`, not a number")))
+        };
+        let number = |key: &'static str| parse_number(key, text(key)?);
+        let later_number = |key: &'static str| match text(key) {
+            Ok(v) => parse_number(key, v),
+            Err(_) => Ok(f64::NAN),
         };
         use comfort_keys::*;
         let label_id = text(LABEL)?;
@@ -303,6 +315,8 @@ pub fn parse_ride_comfort(
                 weighted_rms_wk: number(WEIGHTED_RMS_WK)?,
                 label: ComfortLabel::from_id(label_id)
                     .ok_or_else(|| bad(LABEL, format!("is `{label_id}`, not a comfort label")))?,
+                weighted_rms_wb: later_number(WEIGHTED_RMS_WB)?,
+                continuous_comfort_cc_z: later_number(CONTINUOUS_COMFORT_CC_Z)?,
                 sperling_wz: (!sperling.is_nan()).then_some(sperling),
                 peak: number(PEAK)?,
                 rms: number(RMS)?,
@@ -411,6 +425,28 @@ mod tests {
             ..Default::default()
         });
         assert_eq!(parse_ride_comfort(&other).unwrap().1.len(), 2);
+
+        let mut before_en_12299 = m.clone();
+        before_en_12299.status[0].values.retain(|kv| {
+            kv.key != comfort_keys::WEIGHTED_RMS_WB
+                && kv.key != comfort_keys::CONTINUOUS_COMFORT_CC_Z
+        });
+        let old = &parse_ride_comfort(&before_en_12299).unwrap().1[0].1;
+        assert!(old.weighted_rms_wb.is_nan() && old.continuous_comfort_cc_z.is_nan());
+        assert_eq!(old.weighted_rms_wk, coach.weighted_rms_wk);
+        let mut bad_wb = m.clone();
+        bad_wb.status[0]
+            .values
+            .iter_mut()
+            .find(|kv| kv.key == comfort_keys::WEIGHTED_RMS_WB)
+            .unwrap()
+            .value = "high".into();
+        let e = parse_ride_comfort(&bad_wb).unwrap_err().to_string();
+        assert!(
+            e.contains(comfort_keys::WEIGHTED_RMS_WB) && e.contains("high"),
+            "{e}"
+        );
+
         let mut broken = m;
         broken.status[0].values[0].value = "fast".into();
         let e = parse_ride_comfort(&broken).unwrap_err().to_string();

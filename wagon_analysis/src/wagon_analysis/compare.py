@@ -38,6 +38,7 @@ RUST_FIGURES = [
     ("settling_time", "settling time", "s"),
     ("wk_rms", "ISO 2631 Wk RMS", "m/s²"),
     ("sperling_wz", "Sperling Wz", ""),
+    ("wb_rms", "EN 12299 Wb RMS", "m/s²"),
 ]
 
 

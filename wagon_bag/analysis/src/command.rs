@@ -237,10 +237,12 @@ pub fn analyze_to(args: &AnalyzeOptions, out: &mut dyn Write) -> Result<()> {
         for (body, f) in &r.running_comfort {
             writeln!(
                 out,
-                "  {body}, last {} s (as /ride/comfort): Wk RMS {:.4} m/s² ({}), Sperling Wz {}, peak {:.4} m/s², RMS {:.4} m/s²",
+                "  {body}, last {} s (as /ride/comfort): Wk RMS {:.4} m/s² ({}), Wb RMS {:.4} m/s², Cc_z {:.4} m/s², Sperling Wz {}, peak {:.4} m/s², RMS {:.4} m/s²",
                 f.window_s,
                 f.weighted_rms_wk,
                 f.label,
+                f.weighted_rms_wb,
+                f.continuous_comfort_cc_z,
                 f.sperling_wz.map_or("-".into(), |w| format!("{w:.3}")),
                 f.peak,
                 f.rms
