@@ -5,7 +5,9 @@
 
 use launch_scripts::run::params_file;
 use launch_scripts::scenario::{AnyScenario, Scenario};
-use wagon_msgs::topics::node_names;
+use wagon_msgs::topics::{self, node_names};
+
+mod common;
 use wagon_ros::node::resolve_params;
 use wagon_ros::{ParamDecl, RosArgs};
 
@@ -81,4 +83,63 @@ fn every_scenario_files_params_are_what_the_nodes_declare() {
         "{checked} scenario files in {}",
         dir.display()
     );
+}
+
+/// `NODE --help` prints every declared parameter and every topic of the node and exits 0,
+/// `--version` its version, and an argument outside `--ros-args` is refused (exit 2, naming
+/// it) — each before DDS is opened. Run in the private network namespace only: a node that
+/// ignored `--help` would start.
+#[test]
+fn each_node_answers_help_and_version_and_refuses_other_arguments() {
+    if !wagon_ros::testing::in_private_netns(file!()) {
+        return;
+    }
+    let interfaces = [
+        topics::WAGON_PLANT_INTERFACE,
+        topics::PID_CONTROLLER_INTERFACE,
+        topics::TRACK_INPUT_INTERFACE,
+    ];
+    for ((name, decls), interface) in nodes().into_iter().zip(interfaces) {
+        assert_eq!(name, interface.name);
+        let exe = common::bin_dir().join(name);
+        let run = |arg: &str| {
+            let out = std::process::Command::new(&exe)
+                .arg(arg)
+                .output()
+                .unwrap_or_else(|e| panic!("{}: {e}", exe.display()));
+            (
+                out.status.code(),
+                String::from_utf8_lossy(&out.stdout).into_owned(),
+                String::from_utf8_lossy(&out.stderr).into_owned(),
+            )
+        };
+        let (code, help, _) = run("--help");
+        assert_eq!(code, Some(0), "{name} --help");
+        for d in &decls {
+            assert!(
+                help.contains(&format!("  {} ", d.name)),
+                "{name}: no {}:\n{help}",
+                d.name
+            );
+        }
+        for t in interface.publishes.iter().chain(interface.subscribes) {
+            assert!(
+                help.contains(t.name) && help.contains(t.type_name),
+                "{name}: no {}",
+                t.name
+            );
+        }
+        assert_eq!(run("-h").1, help, "{name} -h");
+        let (code, version, _) = run("--version");
+        assert_eq!(
+            (code, version.trim()),
+            (
+                Some(0),
+                format!("{name} {}", env!("CARGO_PKG_VERSION")).as_str()
+            )
+        );
+        let (code, _, refused) = run("--kp=3");
+        assert_eq!(code, Some(2), "{name} --kp=3: {refused}");
+        assert!(refused.contains("--kp"), "{name}: {refused}");
+    }
 }

@@ -118,6 +118,51 @@ pub fn topic_info(name: &str) -> Option<TopicInfo> {
 /// `/track/irregularity`, in the model's state order: the model's own names are the wire contract.
 pub use wagon_plant::{BODY_NAMES, WHEEL_NAMES};
 
+/// What a node is, in one line, and the topics it publishes and takes (docs/DESIGN.md sections 3
+/// and 4): what its `--help` prints.
+#[derive(Debug, Clone, Copy)]
+pub struct NodeInterface {
+    /// Default node name.
+    pub name: &'static str,
+    pub summary: &'static str,
+    pub publishes: &'static [TopicInfo],
+    pub subscribes: &'static [TopicInfo],
+}
+
+/// The plant.
+pub const WAGON_PLANT_INTERFACE: NodeInterface = NodeInterface {
+    name: node_names::WAGON_PLANT,
+    summary: "The wagon's vertical dynamics: steps the plant once per control period on the rail \
+              heights and the force command, and publishes its motion and sim time.",
+    publishes: &[
+        CLOCK.info(),
+        WAGON_STATE.info(),
+        COACH_ACCELEROMETER.info(),
+        BOGIE_ACCELEROMETER.info(),
+        ACTUATOR_FORCE.info(),
+        RIDE_COMFORT.info(),
+        DIAGNOSTICS.info(),
+    ],
+    subscribes: &[TRACK_IRREGULARITY.info(), ACTUATOR_FORCE_COMMAND.info()],
+};
+
+/// The track.
+pub const TRACK_INPUT_INTERFACE: NodeInterface = NodeInterface {
+    name: node_names::TRACK_INPUT,
+    summary: "The track: answers each /clock tick with the rail height under each wheel.",
+    publishes: &[TRACK_IRREGULARITY.info(), DIAGNOSTICS.info()],
+    subscribes: &[CLOCK.info()],
+};
+
+/// The controller.
+pub const PID_CONTROLLER_INTERFACE: NodeInterface = NodeInterface {
+    name: node_names::PID_CONTROLLER,
+    summary: "The suspension controller: answers each coach accelerometer sample with the \
+              actuator force command.",
+    publishes: &[ACTUATOR_FORCE_COMMAND.info(), DIAGNOSTICS.info()],
+    subscribes: &[COACH_ACCELEROMETER.info(), WAGON_STATE.info()],
+};
+
 /// Default node names (docs/DESIGN.md section 3).
 pub mod node_names {
     pub const TRACK_INPUT: &str = "track_input";

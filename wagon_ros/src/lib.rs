@@ -49,6 +49,7 @@ pub mod raw;
 pub mod ros_args;
 pub mod shutdown;
 pub mod testing;
+pub mod usage;
 
 pub use clock::SimClock;
 pub use context::{context_from_env, ContextError, RosEnv};

@@ -25,7 +25,7 @@ use crate::qos::TopicQos;
 use crate::ros_args::RosArgs;
 use crate::Error;
 use wagon_msgs::msg::RosMessage;
-use wagon_msgs::topics::{TopicSpec, CLOCK};
+use wagon_msgs::topics::{NodeInterface, TopicSpec, CLOCK};
 
 pub use crate::params::{Allowed, ParamCheck, ParamDecl};
 
@@ -365,17 +365,20 @@ pub struct Started {
     pub shutdown: Pin<Box<dyn Future<Output = ()> + Send>>,
 }
 
-/// The start-up of a node executable: reads `--ros-args` from the command line, installs the
-/// SIGINT/SIGTERM handler, checks the start parameters of `decls` and then `check` on their
-/// values before opening DDS (so that a bad value stops the executable at once, naming it),
-/// makes the context from the ROS environment variables and creates node `default_name` (as
-/// renamed on the command line) with its `/diagnostics` publisher.
+/// The start-up of a node executable: reads `--ros-args` from the command line and answers
+/// `--help` / `--version` (exiting; [`crate::usage`]), installs the SIGINT/SIGTERM handler,
+/// checks the start parameters of `decls` and then `check` on their values before opening DDS
+/// (so that a bad value stops the executable at once, naming it), makes the context from the
+/// ROS environment variables and creates node `interface.name` (as renamed on the command line)
+/// with its `/diagnostics` publisher.
 pub fn start(
-    default_name: &str,
+    interface: &NodeInterface,
     decls: &[ParamDecl],
     check: impl FnOnce(&BTreeMap<String, ParamValue>) -> Result<(), String>,
 ) -> Result<Started, Error> {
     let args = RosArgs::from_env()?;
+    crate::usage::handle(interface, decls, &args.user_args);
+    let default_name = interface.name;
     let shutdown = crate::shutdown::on_signal()?;
     let values = check_start(&args, default_name, decls)?;
     check(&values).map_err(Error::Param)?;

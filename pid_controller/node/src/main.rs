@@ -11,7 +11,7 @@ use wagon_msgs::topics;
 
 fn run() -> Result<(), Box<dyn Error>> {
     let decls = declarations();
-    let started = wagon_ros::node::start(topics::node_names::PID_CONTROLLER, &decls, |_| Ok(()))?;
+    let started = wagon_ros::node::start(&topics::PID_CONTROLLER_INTERFACE, &decls, |_| Ok(()))?;
     let mut node = started.node;
     let settings = Settings::from_params(|name| node.param(name))?;
     // `ros2 param set` is refused, with the reason, for a set that makes no controller.

@@ -10,7 +10,7 @@ use wagon_msgs::topics;
 
 fn run() -> Result<(), Box<dyn Error>> {
     let decls = declarations()?;
-    let started = wagon_ros::node::start(topics::node_names::TRACK_INPUT, &decls, |_| Ok(()))?;
+    let started = wagon_ros::node::start(&topics::TRACK_INPUT_INTERFACE, &decls, |_| Ok(()))?;
     let mut node = started.node;
     // `ros2 param set` is refused, with the reason, for a set that makes no track.
     node.params().set_validator(|candidate| {

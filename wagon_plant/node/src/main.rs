@@ -7,7 +7,7 @@ use wagon_plant_node::params::{declarations, settings};
 
 fn run() -> Result<(), String> {
     // Bad parameters, and a set the plant refuses as a whole, stop the node before it opens DDS.
-    let started = wagon_ros::node::start(topics::node_names::WAGON_PLANT, &declarations(), |v| {
+    let started = wagon_ros::node::start(&topics::WAGON_PLANT_INTERFACE, &declarations(), |v| {
         settings(|n| v.get(n).cloned()).map(|_| ())
     })
     .map_err(|e| e.to_string())?;
