@@ -283,10 +283,9 @@ fn cmd_run(
 ) -> Result<()> {
     let scenario = Scenario::load(name)?;
     let out = out.unwrap_or_else(|| {
-        let now = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_secs());
-        PathBuf::from("runs").join(format!("{}-{now}", scenario.name))
+        PathBuf::from("runs").join(wagon_bag_transport::record::timestamped_name(
+            &scenario.name,
+        ))
     });
     let record = options.record;
     let runs = run_scenario(&scenario, &out, &options, &Progress::for_stderr())?;

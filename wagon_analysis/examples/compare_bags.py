@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Compare the passive and the PID bag of `wagon run paper` and print the comfort improvement.
 
-    python wagon_analysis/examples/compare_bags.py runs/paper-<time>/passive/bag runs/paper-<time>/pid/bag
+    python wagon_analysis/examples/compare_bags.py runs/paper_<time>/passive/bag runs/paper_<time>/pid/bag
 
 Peak and RMS come from the samples (pandas, via wagon_analysis.read_bag); the comfort figures
 (ISO 2631-1 Wk RMS, Sperling Wz, the comfort label) from the Rust `wagon_bag analyze --json`, which

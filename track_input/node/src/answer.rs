@@ -109,7 +109,7 @@ pub async fn answer_clock(
             }
         };
         if first {
-            log::info!("first /clock: {time} s; answering on /track/irregularity");
+            log::info!("first /clock: {time}; answering on /track/irregularity");
             first = false;
         }
         current.refresh(params.version(), |name| params.get(name));

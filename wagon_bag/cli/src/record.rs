@@ -18,7 +18,11 @@ pub struct RecordArgs {
     /// The bag directory to write (default `rosbag2_YYYY_MM_DD-HH_MM_SS`, as ros2 bag record).
     #[arg(short = 'o', long, value_name = "DIR")]
     pub output: Option<PathBuf>,
-    /// Topics to record (resolved like a node's topics: relative names under `/`).
+    /// Topics to record (resolved like a node's topics: relative names under `/`); as
+    /// `ros2 bag record`, also given without `--topics`.
+    #[arg(value_name = "TOPIC")]
+    pub topic_args: Vec<String>,
+    /// Topics to record, as the positional TOPIC arguments (both may be given).
     #[arg(long, num_args = 1.., value_name = "TOPIC")]
     pub topics: Vec<String>,
     /// Record every topic discovered, also those that appear while recording.
@@ -57,7 +61,8 @@ impl From<RecordArgs> for RecordOptions {
     fn from(a: RecordArgs) -> Self {
         let RecordArgs {
             output,
-            topics,
+            topic_args,
+            mut topics,
             all,
             include_internal,
             include_hidden_topics,
@@ -69,6 +74,7 @@ impl From<RecordArgs> for RecordOptions {
             reader_depth,
             polling_interval,
         } = a;
+        topics.extend(topic_args);
         RecordOptions {
             output,
             topics,
@@ -150,5 +156,16 @@ mod tests {
         use clap::Parser;
         let a = Cli::try_parse_from(["record"]).unwrap();
         assert_eq!(RecordOptions::from(a.record), RecordOptions::default());
+        // rosbag2's forms: positional topics, --topics, or both.
+        for line in [
+            "record /clock /wagon/state",
+            "record --topics /clock /wagon/state",
+            "record /clock --topics /wagon/state",
+        ] {
+            let a = Cli::try_parse_from(line.split(' ')).unwrap();
+            let mut topics = RecordOptions::from(a.record).topics;
+            topics.sort();
+            assert_eq!(topics, ["/clock", "/wagon/state"], "{line}");
+        }
     }
 }

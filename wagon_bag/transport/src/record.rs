@@ -224,10 +224,15 @@ impl Continuity {
 
 /// The default bag directory name, as `ros2 bag record` makes it (local time).
 pub fn default_bag_name() -> PathBuf {
-    PathBuf::from(
-        chrono::Local::now()
-            .format("rosbag2_%Y_%m_%d-%H_%M_%S")
-            .to_string(),
+    PathBuf::from(timestamped_name("rosbag2"))
+}
+
+/// `prefix` and the local time as `ros2 bag record` writes it into a bag's name:
+/// `prefix_YYYY_MM_DD-HH_MM_SS`.
+pub fn timestamped_name(prefix: &str) -> String {
+    format!(
+        "{prefix}_{}",
+        chrono::Local::now().format("%Y_%m_%d-%H_%M_%S")
     )
 }
 
