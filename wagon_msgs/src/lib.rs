@@ -8,6 +8,7 @@
 //! * [`wire`]: building and checking the wagon's messages (a step's sensors, rail heights,
 //!   `/ride/comfort`), each refusal naming the topic and what is wrong.
 //! * [`step`]: the messages the plant publishes for one step, for the node and the simulated bag.
+//! * [`two_bogie`]: the topics, frames and step messages of the two-bogie coach.
 //! * [`cdr`]: CDR encoding with the encapsulation header, as the nodes put messages on the wire.
 //! * [`faults`]: counting refused inputs per topic and reason, for `/diagnostics`.
 //!
@@ -19,6 +20,7 @@ pub mod faults;
 pub mod msg;
 pub mod step;
 pub mod topics;
+pub mod two_bogie;
 pub mod wire;
 
 pub use msg::{RosMessage, Time};
