@@ -8,14 +8,14 @@
 //! carries one force, one topic per actuator for the command and for the applied force, framed
 //! at the bogie the actuator stands on.
 
-use wagon_plant::two_bogie::{BOGIE_COUNT, FLOOR_POINT_NAMES, WHEELSET_COUNT};
+use wagon_plant::two_bogie::{BOGIE_COUNT, WHEELSET_COUNT};
 
 use crate::msg::{Clock, Header, Imu, JointState, Time, WrenchStamped};
 use crate::topics::{TopicInfo, TopicSpec, TOPIC_DEPTH};
 use crate::wire::{self, TRACK_FRAME};
 
 /// The floor accelerometers, front (above bogie 1), centre, rear (above bogie 2), in the order of
-/// `FLOOR_POINT_NAMES`.
+/// `wagon_plant::two_bogie::FLOOR_POINT_NAMES`.
 pub const CAR_BODY_ACCELEROMETERS: [TopicSpec<Imu>; 3] = [
     TopicSpec::new("/car_body/front/accelerometer", TOPIC_DEPTH),
     TopicSpec::new("/car_body/centre/accelerometer", TOPIC_DEPTH),
@@ -144,7 +144,7 @@ pub fn rail_height_names() -> [&'static str; WHEELSET_COUNT] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use wagon_plant::two_bogie::RIGID_DOF_NAMES;
+    use wagon_plant::two_bogie::{FLOOR_POINT_NAMES, RIGID_DOF_NAMES};
 
     #[test]
     fn topic_and_frame_names_follow_the_model() {
