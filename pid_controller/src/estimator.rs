@@ -54,6 +54,11 @@ impl CoachMotionEstimator {
         Ok((self.velocity, self.displacement))
     }
 
+    /// Cut-off of the high-pass leak, Hz (`None`: pure integration).
+    pub fn leak_cutoff_hz(&self) -> Option<f64> {
+        self.leak_cutoff_hz
+    }
+
     pub fn velocity(&self) -> f64 {
         self.velocity
     }

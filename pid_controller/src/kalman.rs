@@ -172,6 +172,12 @@ impl CoachKalmanFilter {
         (&self.gain, &self.design)
     }
 
+    /// Φ, Γ_y and Γ_F of x̂_{k+1} = Φ·x̂_k + Γ_y·y_k + Γ_F·F_{k−1}: the filter's recursion.
+    pub(crate) fn transition_matrices(&self) -> (&DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>) {
+        let t = &self.transition;
+        (&t.state, &t.samples, &t.forces)
+    }
+
     /// x̂_k: the deviation state predicted for the current step.
     pub fn estimate(&self) -> &DVector<f64> {
         &self.estimate

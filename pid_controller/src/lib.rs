@@ -11,12 +11,15 @@
 //! - [`Lqr`], [`Lqg`]: linear-quadratic control of the two-bogie coach on its
 //!   [`DeviationModel`], full state or through a [`CoachKalmanFilter`] on the accelerometers;
 //!   the Riccati equation by [`solve_dare`].
+//! - [`DiscreteStateSpace`]: each LTI controller above as a discrete-time state-space system at
+//!   its control period, unsaturated, for closed-loop frequency responses.
 //! - [`ziegler_nichols`]: finds the ultimate gain and period of the loop and the classic rules' gains.
 //!
 //! Pure numerics: no ROS, no I/O.
 
 mod controller;
 mod deviation_model;
+mod discrete_state_space;
 mod error;
 mod estimator;
 pub mod kalman;
@@ -29,6 +32,7 @@ pub mod ziegler_nichols;
 
 pub use controller::{Feedback, SuspensionController, SuspensionControllerConfig};
 pub use deviation_model::{DeviationModel, ACCELEROMETER_COUNT, FLOOR_POINT_COUNT};
+pub use discrete_state_space::DiscreteStateSpace;
 pub use error::ControlError;
 pub use estimator::CoachMotionEstimator;
 pub use kalman::{AccelerometerSamples, CoachKalmanFilter, KalmanNoise};
