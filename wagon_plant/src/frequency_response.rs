@@ -60,6 +60,44 @@ impl FrequencyResponse {
         input_names: Vec<String>,
         frequency_hz: &[f64],
     ) -> Result<FrequencyResponse, PlantError> {
+        Self::at(system, output_names, input_names, frequency_hz, |f| {
+            C64::new(0.0, 2.0 * std::f64::consts::PI * f)
+        })
+    }
+
+    /// The response of the discrete-time x_{k+1} = A·x_k + B·u_k, y_k = C·x_k + D·u_k, one step
+    /// every `period_s` s, at `frequency_hz`: C·(z·I − A)⁻¹·B + D at z = e^{j2πf·T}, from a
+    /// sampled sine input to the sampled sine output (periodic in f with period 1/T).
+    ///
+    /// # Errors
+    /// As [`FrequencyResponse::new`] (a pole on the unit circle is singular), and
+    /// [`PlantError::InvalidFrequencyGrid`] for a period that is not positive and finite.
+    pub fn of_discrete(
+        system: (&DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>),
+        period_s: f64,
+        output_names: Vec<String>,
+        input_names: Vec<String>,
+        frequency_hz: &[f64],
+    ) -> Result<FrequencyResponse, PlantError> {
+        if !(period_s.is_finite() && period_s > 0.0) {
+            return Err(PlantError::InvalidFrequencyGrid {
+                reason: format!("sample period {period_s} s is not a positive finite number"),
+            });
+        }
+        Self::at(system, output_names, input_names, frequency_hz, |f| {
+            let phase = 2.0 * std::f64::consts::PI * f * period_s;
+            C64::new(phase.cos(), phase.sin())
+        })
+    }
+
+    /// C·(s·I − A)⁻¹·B + D at s = `point(f)` for each frequency.
+    fn at(
+        system: (&DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>),
+        output_names: Vec<String>,
+        input_names: Vec<String>,
+        frequency_hz: &[f64],
+        point: impl Fn(f64) -> C64,
+    ) -> Result<FrequencyResponse, PlantError> {
         let (a, b, c, d) = system;
         let n = a.nrows();
         let complex = |m: &DMatrix<f64>| m.map(|v| C64::new(v, 0.0));
@@ -71,8 +109,7 @@ impl FrequencyResponse {
                     reason: format!("frequency {f} Hz is not a finite number >= 0"),
                 });
             }
-            let jw = C64::new(0.0, 2.0 * std::f64::consts::PI * f);
-            let system = DMatrix::from_diagonal_element(n, n, jw) - &a;
+            let system = DMatrix::from_diagonal_element(n, n, point(f)) - &a;
             let x = system
                 .lu()
                 .solve(&b)
@@ -87,15 +124,9 @@ impl FrequencyResponse {
         })
     }
 
-    /// The paper model's response: from the four rail heights and the actuator force to the
-    /// acceleration of each of its six bodies.
-    pub fn of_paper(model: &StateSpace, frequency_hz: &[f64]) -> Result<Self, PlantError> {
-        let n = BODY_COUNT;
-        let a = DMatrix::from_fn(2 * n, 2 * n, |i, j| model.a[(i, j)]);
-        let b = DMatrix::from_fn(2 * n, INPUT_COUNT, |i, j| model.b[(i, j)]);
-        // The accelerations are the lower half of ẋ = A·x + B·u.
-        let c = a.rows(n, n).into_owned();
-        let d = b.rows(n, n).into_owned();
+    /// Output and input names of [`FrequencyResponse::of_paper`]: each body's acceleration; the
+    /// four rail heights, then the actuator force.
+    pub fn paper_names() -> (Vec<String>, Vec<String>) {
         let outputs = BODY_NAMES
             .iter()
             .map(|b| format!("{b}.acceleration"))
@@ -105,6 +136,35 @@ impl FrequencyResponse {
             .map(|w| format!("rail_height.{w}"))
             .chain(std::iter::once("actuator_force".to_string()))
             .collect();
+        (outputs, inputs)
+    }
+
+    /// Output and input names of [`FrequencyResponse::of_two_bogie`]: the floor acceleration at
+    /// front, centre and rear and each bogie's; the four rail heights, then the two actuator
+    /// forces.
+    pub fn two_bogie_names() -> (Vec<String>, Vec<String>) {
+        let outputs = FLOOR_POINT_NAMES
+            .iter()
+            .map(|p| format!("car_body.{p}.acceleration"))
+            .chain(["bogie_front", "bogie_rear"].map(|b| format!("{b}.acceleration")))
+            .collect();
+        let inputs = TWO_BOGIE_INPUT_NAMES
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        (outputs, inputs)
+    }
+
+    /// The paper model's response: from the four rail heights and the actuator force to the
+    /// acceleration of each of its six bodies.
+    pub fn of_paper(model: &StateSpace, frequency_hz: &[f64]) -> Result<Self, PlantError> {
+        let n = BODY_COUNT;
+        let a = DMatrix::from_fn(2 * n, 2 * n, |i, j| model.a[(i, j)]);
+        let b = DMatrix::from_fn(2 * n, INPUT_COUNT, |i, j| model.b[(i, j)]);
+        // The accelerations are the lower half of ẋ = A·x + B·u.
+        let c = a.rows(n, n).into_owned();
+        let d = b.rows(n, n).into_owned();
+        let (outputs, inputs) = Self::paper_names();
         FrequencyResponse::new((&a, &b, &c, &d), outputs, inputs, frequency_hz)
     }
 
@@ -128,15 +188,7 @@ impl FrequencyResponse {
         let d = DMatrix::from_fn(rows.len(), model.b.ncols(), |o, j| {
             rows[o].dot(&accelerations_b.column(j))
         });
-        let outputs = FLOOR_POINT_NAMES
-            .iter()
-            .map(|p| format!("car_body.{p}.acceleration"))
-            .chain(["bogie_front", "bogie_rear"].map(|b| format!("{b}.acceleration")))
-            .collect();
-        let inputs = TWO_BOGIE_INPUT_NAMES
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
+        let (outputs, inputs) = Self::two_bogie_names();
         FrequencyResponse::new((&model.a, &model.b, &c, &d), outputs, inputs, frequency_hz)
     }
 
@@ -188,5 +240,49 @@ impl FrequencyResponse {
                     .collect()
             })
             .collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// x_{k+1} = a·x_k + u_k, y_k = x_k: H(z) = 1/(z − a), checked against the sampled sine it
+    /// settles to.
+    #[test]
+    fn a_discrete_first_order_system_is_one_over_z_minus_a() {
+        let (a, period, f) = (0.9, 1e-2, 3.0);
+        let m = |v: f64| DMatrix::from_element(1, 1, v);
+        let response = FrequencyResponse::of_discrete(
+            (&m(a), &m(1.0), &m(1.0), &m(0.0)),
+            period,
+            vec!["y".into()],
+            vec!["u".into()],
+            &[f],
+        )
+        .unwrap();
+        let omega_t = 2.0 * std::f64::consts::PI * f * period;
+        let z = C64::new(omega_t.cos(), omega_t.sin());
+        let expected = C64::new(1.0, 0.0) / (z - a);
+        assert!((response.h[0][(0, 0)] - expected).norm() < 1e-12);
+        // Driven by cos(ω·k·T) from rest, y settles to Re(H·e^{jωkT}).
+        let mut x = 0.0;
+        for k in 0..2000 {
+            let y = x;
+            x = a * x + (omega_t * k as f64).cos();
+            if k == 1999 {
+                let settled = (expected * C64::new(0.0, omega_t * k as f64).exp()).re;
+                assert!((y - settled).abs() < 1e-9, "{y} vs {settled}");
+            }
+        }
+        let err = FrequencyResponse::of_discrete(
+            (&m(a), &m(1.0), &m(1.0), &m(0.0)),
+            0.0,
+            vec![],
+            vec![],
+            &[f],
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("sample period"), "{err}");
     }
 }
