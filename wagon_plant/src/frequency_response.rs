@@ -3,8 +3,9 @@
 //! accelerations), and the response to one rail profile passed over at a speed, the wheels seeing
 //! it with their delays (the wheelbase and bogie-spacing filtering).
 //!
-//! Each frequency is one complex LU solve of the n×n system for all inputs at once; the models
-//! are small (12 to 22 states), so 2 000 frequencies take milliseconds.
+//! A is reduced to Hessenberg form once; each frequency is then one O(n²) complex elimination for
+//! all inputs at once, so 2 000 frequencies take milliseconds. Discrete-time systems (a closed
+//! loop sampled at its control period) are evaluated on the unit circle, z = e^{j2πf·T}.
 
 use nalgebra::{Complex, DMatrix};
 
@@ -91,6 +92,10 @@ impl FrequencyResponse {
     }
 
     /// C·(s·I − A)⁻¹·B + D at s = `point(f)` for each frequency.
+    ///
+    /// A is brought to upper Hessenberg form H = Qᵀ·A·Q once (Laub's method), so that each
+    /// frequency is one O(n²) elimination of s·I − H instead of an O(n³) LU: a closed loop with
+    /// its controller (up to some fifty states) over 2 000 frequencies stays in milliseconds.
     fn at(
         system: (&DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>),
         output_names: Vec<String>,
@@ -99,9 +104,18 @@ impl FrequencyResponse {
         point: impl Fn(f64) -> C64,
     ) -> Result<FrequencyResponse, PlantError> {
         let (a, b, c, d) = system;
-        let n = a.nrows();
+        // Balanced first: Householder reflections keep errors small against the largest entry,
+        // and a closed loop mixes metres, newtons and 1/T.
+        let scale = balancing_scale(a);
+        let balanced =
+            DMatrix::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)] * scale[j] / scale[i]);
+        let b = DMatrix::from_fn(b.nrows(), b.ncols(), |i, j| b[(i, j)] / scale[i]);
+        let c = DMatrix::from_fn(c.nrows(), c.ncols(), |i, j| c[(i, j)] * scale[j]);
+        let (q, hessenberg) = balanced.hessenberg().unpack();
         let complex = |m: &DMatrix<f64>| m.map(|v| C64::new(v, 0.0));
-        let (a, b, c, d) = (complex(a), complex(b), complex(c), complex(d));
+        let b = complex(&(q.transpose() * b));
+        let c = complex(&(c * &q));
+        let d = complex(d);
         let mut h = Vec::with_capacity(frequency_hz.len());
         for &f in frequency_hz {
             if !(f.is_finite() && f >= 0.0) {
@@ -109,10 +123,7 @@ impl FrequencyResponse {
                     reason: format!("frequency {f} Hz is not a finite number >= 0"),
                 });
             }
-            let system = DMatrix::from_diagonal_element(n, n, point(f)) - &a;
-            let x = system
-                .lu()
-                .solve(&b)
+            let x = solve_shifted_hessenberg(&hessenberg, point(f), &b)
                 .ok_or(PlantError::SingularAt { frequency_hz: f })?;
             h.push(&c * x + &d);
         }
@@ -243,9 +254,126 @@ impl FrequencyResponse {
     }
 }
 
+/// Diagonal D (powers of 2) that makes each row and column of D⁻¹·A·D of about equal norm
+/// (Parlett and Reinsch, as LAPACK's gebal without the permutation).
+pub(crate) fn balancing_scale(a: &DMatrix<f64>) -> Vec<f64> {
+    let n = a.nrows();
+    let mut scale = vec![1.0; n];
+    let mut converged = false;
+    while !converged {
+        converged = true;
+        for i in 0..n {
+            let (mut column, mut row) = (0.0, 0.0);
+            for j in (0..n).filter(|&j| j != i) {
+                column += (a[(j, i)] * scale[i] / scale[j]).abs();
+                row += (a[(i, j)] * scale[j] / scale[i]).abs();
+            }
+            if column == 0.0 || row == 0.0 {
+                continue;
+            }
+            let (mut f, sum) = (1.0, column + row);
+            let (mut c, mut r) = (column, row);
+            while c < r / 2.0 {
+                c *= 2.0;
+                r /= 2.0;
+                f *= 2.0;
+            }
+            while c >= r * 2.0 {
+                c /= 2.0;
+                r *= 2.0;
+                f /= 2.0;
+            }
+            if (c + r) < 0.95 * sum {
+                converged = false;
+                scale[i] *= f;
+            }
+        }
+    }
+    scale
+}
+
+/// X with (s·I − H)·X = B for upper Hessenberg H: Gaussian elimination of the one subdiagonal,
+/// pivoting between neighbouring rows, then back substitution. `None` on a zero pivot (s an
+/// eigenvalue of H).
+fn solve_shifted_hessenberg(
+    hessenberg: &DMatrix<f64>,
+    s: C64,
+    b: &DMatrix<C64>,
+) -> Option<DMatrix<C64>> {
+    let n = hessenberg.nrows();
+    let mut m = DMatrix::from_fn(n, n, |i, j| {
+        let v = C64::new(-hessenberg[(i, j)], 0.0);
+        if i == j {
+            v + s
+        } else if i > j + 1 {
+            C64::new(0.0, 0.0)
+        } else {
+            v
+        }
+    });
+    let mut x = b.clone();
+    for k in 0..n.saturating_sub(1) {
+        if m[(k + 1, k)].norm() > m[(k, k)].norm() {
+            m.swap_rows(k, k + 1);
+            x.swap_rows(k, k + 1);
+        }
+        let pivot = m[(k, k)];
+        if pivot.norm() == 0.0 {
+            return None;
+        }
+        let factor = m[(k + 1, k)] / pivot;
+        if factor.norm() != 0.0 {
+            for j in k..n {
+                let v = m[(k, j)];
+                m[(k + 1, j)] -= factor * v;
+            }
+            for j in 0..x.ncols() {
+                let v = x[(k, j)];
+                x[(k + 1, j)] -= factor * v;
+            }
+        }
+    }
+    for i in (0..n).rev() {
+        let pivot = m[(i, i)];
+        if pivot.norm() == 0.0 {
+            return None;
+        }
+        for j in 0..x.ncols() {
+            let mut v = x[(i, j)];
+            for l in i + 1..n {
+                v -= m[(i, l)] * x[(l, j)];
+            }
+            x[(i, j)] = v / pivot;
+        }
+    }
+    Some(x)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The Hessenberg elimination gives what a dense LU of s·I − A gives.
+    #[test]
+    fn the_hessenberg_solve_is_the_lu_solve() {
+        let n = 9;
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            ((i * 7 + j * 3) % 11) as f64 - 5.0 + (i == j) as u8 as f64 * -20.0
+        });
+        let b = DMatrix::from_fn(n, 2, |i, j| (i + 2 * j) as f64 - 4.0);
+        let (q, hessenberg) = a.clone().hessenberg().unpack();
+        for s in [C64::new(0.0, 3.0), C64::new(0.7, 0.7), C64::new(-1.0, 0.0)] {
+            let complex = |m: &DMatrix<f64>| m.map(|v| C64::new(v, 0.0));
+            let dense = (DMatrix::from_diagonal_element(n, n, s) - complex(&a))
+                .lu()
+                .solve(&complex(&b))
+                .unwrap();
+            let reduced =
+                solve_shifted_hessenberg(&hessenberg, s, &complex(&(q.transpose() * &b))).unwrap();
+            let x = complex(&q) * reduced;
+            assert!((x - &dense).norm() < 1e-12 * dense.norm(), "{s}");
+        }
+    }
 
     /// x_{k+1} = a·x_k + u_k, y_k = x_k: H(z) = 1/(z − a), checked against the sampled sine it
     /// settles to.

@@ -13,6 +13,10 @@
 //!
 //! [`TwoBogieClosedLoop`] is the same loop for the two-bogie coach with skyhook control.
 //!
+//! [`paper_closed_loop_response`] and [`two_bogie_closed_loop_response`] give the frequency
+//! response of either loop, unsaturated, in the discrete form it runs (module
+//! `closed_loop_response`).
+//!
 //! ```
 //! use pid_controller::{SuspensionController, SuspensionControllerConfig};
 //! use track_input::TrackConfig;
@@ -35,8 +39,13 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod closed_loop_response;
 mod two_bogie;
 
+pub use closed_loop_response::{
+    paper_closed_loop_response, paper_open_loop_response, two_bogie_closed_loop_response,
+    two_bogie_open_loop_response, ResponseError,
+};
 pub use two_bogie::{
     two_bogie_track, two_bogie_wheel_positions, FloorFigures, TwoBogieClosedLoop,
     TwoBogieController, TwoBogieFigures, TwoBogieRecord, TwoBogieStep,

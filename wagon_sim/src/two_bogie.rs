@@ -39,7 +39,7 @@ use crate::LoopError;
 /// Floor points watched, in [`wagon_plant::two_bogie::FLOOR_POINT_NAMES`] order.
 const FLOOR_POINTS: usize = 3;
 /// Index of the floor points above the front and rear bogies.
-const FLOOR_ABOVE_BOGIE: [usize; BOGIE_COUNT] = [0, 2];
+pub(crate) const FLOOR_ABOVE_BOGIE: [usize; BOGIE_COUNT] = [0, 2];
 
 /// Distance of each wheelset behind the leading one, m, for [`track_input::MovingTrack`]: the
 /// wheelsets sit at x = +l_c+l_b, +l_c−l_b, −l_c+l_b, −l_c−l_b, so wheelset i sees the profile
