@@ -74,7 +74,8 @@ pub use record::{
 pub use record_comfort::{AxisComfort, RecordComfort};
 pub use running::{PeriodicComfort, RunningComfort, WindowComfort, DEFAULT_COMFORT_WINDOW_S};
 pub use sperling::{
-    sperling_vertical_weighting, sperling_wz, sperling_wz_of_sine, SperlingDirection,
+    band_integral, sperling_vertical_weighting, sperling_wz, sperling_wz_of_psd,
+    sperling_wz_of_sine, SperlingDirection,
     SPERLING_BAND_HZ, SPERLING_SEGMENT_S,
 };
 pub use time_domain::{peak_abs, rms, settling_time, settling_time_from};

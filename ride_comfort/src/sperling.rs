@@ -102,7 +102,31 @@ impl SperlingDirection {
             .map(|(&f, &g)| self.weighting(f).powi(2) * g)
             .sum::<f64>()
             * psd.resolution_hz();
-        Ok((CM_PER_M_SQUARED * weighted_power).powf(EXPONENT))
+        Ok(wz_of_weighted_power(weighted_power))
+    }
+
+    /// Wz of an acceleration whose one-sided PSD (m²/s⁴/Hz) is `density_m2_s4_per_hz` at the
+    /// increasing frequencies `frequency_hz` (any grid, e.g. a log one): `∫ B(f)²·G(f) df` over
+    /// [`SPERLING_BAND_HZ`] by the trapezoid rule, the segments that straddle a band edge cut at
+    /// it (the integrand interpolated linearly there). A grid that does not reach a band edge
+    /// leaves out what lies beyond it. A density that is 0 everywhere gives 0.
+    ///
+    /// # Errors
+    /// [`ComfortError::InvalidParameter`] naming `frequency_hz` (not increasing, negative or not
+    /// finite) or `density` (a length other than the frequencies', a negative or non-finite value).
+    pub fn wz_of_psd(
+        self,
+        frequency_hz: &[f64],
+        density_m2_s4_per_hz: &[f64],
+    ) -> Result<f64, ComfortError> {
+        let weighting = |f: f64| self.weighting(f).powi(2);
+        let power = band_integral(
+            frequency_hz,
+            density_m2_s4_per_hz,
+            SPERLING_BAND_HZ,
+            weighting,
+        )?;
+        Ok(wz_of_weighted_power(power))
     }
 
     /// Wz of a pure sine of peak amplitude `amplitude_m_s2` (m/s², sign ignored) at
@@ -116,14 +140,81 @@ impl SperlingDirection {
         if !(low..=high).contains(&frequency_hz) {
             return 0.0;
         }
-        let mean_square = CM_PER_M_SQUARED * amplitude_m_s2 * amplitude_m_s2 / 2.0;
-        (self.weighting(frequency_hz).powi(2) * mean_square).powf(EXPONENT)
+        let mean_square = amplitude_m_s2 * amplitude_m_s2 / 2.0;
+        wz_of_weighted_power(self.weighting(frequency_hz).powi(2) * mean_square)
     }
+}
+
+/// The index of a B-weighted mean square `∫ B²·G df` in (m/s²)²: `(10⁴ · it)^(1/6.67)`, G in
+/// (cm/s²)²/Hz as the form is written.
+fn wz_of_weighted_power(weighted_power_m2_s4: f64) -> f64 {
+    (CM_PER_M_SQUARED * weighted_power_m2_s4).powf(EXPONENT)
+}
+
+/// `∫ weight(f)·density(f) df` over `band` (Hz) by the trapezoid rule on the grid
+/// `frequency_hz`, the segments straddling a band edge cut at the edge with the integrand
+/// interpolated linearly.
+///
+/// # Errors
+/// [`ComfortError::InvalidParameter`] naming `frequency_hz` or `density`, as
+/// [`SperlingDirection::wz_of_psd`] says.
+pub fn band_integral(
+    frequency_hz: &[f64],
+    density: &[f64],
+    band: (f64, f64),
+    weight: impl Fn(f64) -> f64,
+) -> Result<f64, ComfortError> {
+    let invalid = |name, value: f64, reason| ComfortError::InvalidParameter {
+        name,
+        value,
+        reason,
+    };
+    if density.len() != frequency_hz.len() {
+        return Err(invalid(
+            "density",
+            density.len() as f64,
+            "needs one value per frequency (this is its length)",
+        ));
+    }
+    if let Some(&f) = frequency_hz.iter().find(|f| !(f.is_finite() && **f >= 0.0)) {
+        return Err(invalid("frequency_hz", f, "must be finite and >= 0"));
+    }
+    if let Some(w) = frequency_hz.windows(2).find(|w| w[1] <= w[0]) {
+        return Err(invalid("frequency_hz", w[1], "must increase"));
+    }
+    if let Some(&g) = density.iter().find(|g| !(g.is_finite() && **g >= 0.0)) {
+        return Err(invalid("density", g, "must be finite and >= 0"));
+    }
+    let (low, high) = band;
+    let integrand: Vec<f64> = frequency_hz
+        .iter()
+        .zip(density)
+        .map(|(&f, &g)| if g == 0.0 { 0.0 } else { weight(f) * g })
+        .collect();
+    let mut total = 0.0;
+    for i in 1..frequency_hz.len() {
+        let (f0, f1) = (frequency_hz[i - 1], frequency_hz[i]);
+        let (a, b) = (f0.max(low), f1.min(high));
+        if b <= a {
+            continue;
+        }
+        let at = |f: f64| integrand[i - 1] + (integrand[i] - integrand[i - 1]) * (f - f0) / (f1 - f0);
+        total += 0.5 * (at(a) + at(b)) * (b - a);
+    }
+    Ok(total)
 }
 
 /// Sperling's vertical weighting `B(f)`: [`SperlingDirection::Vertical`]'s.
 pub fn sperling_vertical_weighting(frequency_hz: f64) -> f64 {
     SperlingDirection::Vertical.weighting(frequency_hz)
+}
+
+/// Vertical Wz of a PSD: [`SperlingDirection::wz_of_psd`] of [`SperlingDirection::Vertical`].
+pub fn sperling_wz_of_psd(
+    frequency_hz: &[f64],
+    density_m2_s4_per_hz: &[f64],
+) -> Result<f64, ComfortError> {
+    SperlingDirection::Vertical.wz_of_psd(frequency_hz, density_m2_s4_per_hz)
 }
 
 /// Vertical Wz of a record: [`SperlingDirection::wz`] of [`SperlingDirection::Vertical`].
@@ -134,4 +225,41 @@ pub fn sperling_wz(signal: &[f64], sample_rate_hz: f64) -> Result<f64, ComfortEr
 /// Vertical Wz of a sine: [`SperlingDirection::wz_of_sine`] of [`SperlingDirection::Vertical`].
 pub fn sperling_wz_of_sine(amplitude_m_s2: f64, frequency_hz: f64) -> f64 {
     SperlingDirection::Vertical.wz_of_sine(amplitude_m_s2, frequency_hz)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A PSD that is a narrow triangle of area P around f0 has the Wz of a sine of mean square P.
+    #[test]
+    fn wz_of_psd_of_a_narrow_line_is_that_of_the_sine() {
+        let (f0, amplitude) = (4.0, 0.5);
+        let width = 1e-4;
+        let frequency_hz = [0.1, f0 - width, f0, f0 + width, 50.0];
+        let peak = amplitude * amplitude / 2.0 / width;
+        let density = [0.0, 0.0, peak, 0.0, 0.0];
+        let wz = sperling_wz_of_psd(&frequency_hz, &density).unwrap();
+        let sine = sperling_wz_of_sine(amplitude, f0);
+        assert!((wz / sine - 1.0).abs() < 1e-6, "{wz} vs {sine}");
+    }
+
+    #[test]
+    fn the_band_cuts_the_integral_at_its_edges() {
+        // Unit weight, unit density over 0 … 100 Hz: the band's width.
+        let f: Vec<f64> = (0..=10).map(|i| 10.0 * i as f64).collect();
+        let g = vec![1.0; f.len()];
+        let power = band_integral(&f, &g, SPERLING_BAND_HZ, |_| 1.0).unwrap();
+        assert!((power - 29.5).abs() < 1e-12, "{power}");
+    }
+
+    #[test]
+    fn bad_psd_is_refused_by_name() {
+        let err = sperling_wz_of_psd(&[1.0, 2.0], &[1.0]).unwrap_err();
+        assert!(err.to_string().contains("density"), "{err}");
+        let err = sperling_wz_of_psd(&[2.0, 1.0], &[1.0, 1.0]).unwrap_err();
+        assert!(err.to_string().contains("frequency_hz"), "{err}");
+        let err = sperling_wz_of_psd(&[1.0, 2.0], &[1.0, f64::NAN]).unwrap_err();
+        assert!(err.to_string().contains("density"), "{err}");
+    }
 }
