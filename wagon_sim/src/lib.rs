@@ -13,6 +13,9 @@
 //!
 //! [`TwoBogieClosedLoop`] is the same loop for the two-bogie coach with skyhook control.
 //!
+//! [`stochastic_response`] is the frequency-domain counterpart of a random-track run: the
+//! response PSD and RMS figures of either model straight from its frequency response.
+//!
 //! ```
 //! use pid_controller::{SuspensionController, SuspensionControllerConfig};
 //! use track_input::TrackConfig;
@@ -35,8 +38,13 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod stochastic_response;
 mod two_bogie;
 
+pub use stochastic_response::{
+    rail_input_columns, stochastic_response, OutputStochastic, StochasticError,
+    StochasticResponse, StochasticTrack, WheelInputs,
+};
 pub use two_bogie::{
     two_bogie_track, two_bogie_wheel_positions, FloorFigures, TwoBogieClosedLoop,
     TwoBogieController, TwoBogieFigures, TwoBogieRecord, TwoBogieStep,
