@@ -6,6 +6,7 @@
 //! same samples. A `model: two_bogie` scenario runs in process only, through [`two_bogie`].
 
 pub mod comfort;
+pub mod frf;
 pub mod golden_section;
 pub mod run;
 pub mod scenario;

@@ -12,9 +12,7 @@ use pid_controller::ziegler_nichols::TuningRule;
 use ride_comfort::report::{improvements, table, RunFigures};
 use serde_json::json;
 use wagon_bag_transport::args::non_negative;
-use wagon_plant::two_bogie::{
-    TwoBogieModel, TwoBogieModes, VehicleParameters, VehiclePreset, FLOOR_POINT_NAMES,
-};
+use wagon_plant::two_bogie::{TwoBogieModel, TwoBogieModes, VehicleParameters, FLOOR_POINT_NAMES};
 use wagon_plant::{Coupling, ModalAnalysis, BOGIE, COACH};
 
 #[derive(Parser)]
@@ -135,6 +133,11 @@ enum Command {
     /// Every comfort figure of a measured acceleration record, a CSV file or an Imu topic of a
     /// bag: ISO 2631 Wk/Wd, EN 12299 Wb/Wd RMS, Sperling Wz, Cc and N_MV.
     Comfort(launch_scripts::comfort::ComfortArgs),
+    /// The frequency response of the paper model or the two-bogie coach (transmissibilities from
+    /// each rail input and actuator force to every acceleration), at a speed the response to one
+    /// rail profile with the wheel delays, and on a PSD track the response PSD and its RMS,
+    /// Wb, Wk and Sperling figures computed directly (no time simulation).
+    Frf(launch_scripts::frf::FrfArgs),
 }
 
 fn parse_coupling(s: &str) -> std::result::Result<Coupling, String> {
@@ -199,6 +202,7 @@ fn main() -> ExitCode {
             (None, scenario) => cmd_modes(scenario.as_deref().unwrap_or("paper"), coupling, json),
         },
         Command::Comfort(args) => launch_scripts::comfort::run(&args).map(|out| print!("{out}")),
+        Command::Frf(args) => launch_scripts::frf::run(&args).map(|out| print!("{out}")),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -669,16 +673,7 @@ fn tune_two_bogie(scenario: &TwoBogieScenario, json: bool) -> Result<()> {
 
 /// `wagon modes --vehicle PRESET|FILE`.
 fn cmd_vehicle_modes(vehicle: &str, json: bool) -> Result<()> {
-    let preset = serde_yaml::from_value::<VehiclePreset>(serde_yaml::Value::String(vehicle.into()));
-    let parameters = match preset {
-        Ok(preset) => VehicleParameters::preset(preset),
-        Err(_) => {
-            let text = std::fs::read_to_string(vehicle).map_err(|e| {
-                format!("--vehicle {vehicle}: neither a preset (manchester, paper_coach) nor a readable vehicle file: {e}")
-            })?;
-            serde_yaml::from_str(&text).map_err(|e| format!("vehicle file {vehicle}: {e}"))?
-        }
-    };
+    let parameters = launch_scripts::frf::load_vehicle(vehicle, "--vehicle ")?;
     print_vehicle_modes(&parameters, vehicle, json)
 }
 

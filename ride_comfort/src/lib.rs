@@ -75,8 +75,7 @@ pub use record_comfort::{AxisComfort, RecordComfort};
 pub use running::{PeriodicComfort, RunningComfort, WindowComfort, DEFAULT_COMFORT_WINDOW_S};
 pub use sperling::{
     band_integral, sperling_vertical_weighting, sperling_wz, sperling_wz_of_psd,
-    sperling_wz_of_sine, SperlingDirection,
-    SPERLING_BAND_HZ, SPERLING_SEGMENT_S,
+    sperling_wz_of_sine, SperlingDirection, SPERLING_BAND_HZ, SPERLING_SEGMENT_S,
 };
 pub use time_domain::{peak_abs, rms, settling_time, settling_time_from};
 pub use weighting::{weighted_rms, UpwardStep, Weighting, WeightingFilter, WeightingParameters};

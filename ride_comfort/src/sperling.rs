@@ -198,7 +198,8 @@ pub fn band_integral(
         if b <= a {
             continue;
         }
-        let at = |f: f64| integrand[i - 1] + (integrand[i] - integrand[i - 1]) * (f - f0) / (f1 - f0);
+        let at =
+            |f: f64| integrand[i - 1] + (integrand[i] - integrand[i - 1]) * (f - f0) / (f1 - f0);
         total += 0.5 * (at(a) + at(b)) * (b - a);
     }
     Ok(total)

@@ -247,6 +247,66 @@ impl TrackConfig {
         }
     }
 
+    /// What a `random` track generates its profile from (its PSD validated), `None` for the
+    /// other kinds: what a frequency-domain analysis of the same track needs.
+    ///
+    /// # Errors
+    /// [`TrackError::FraClassOutOfRange`] for an FRA class outside `1..=6`.
+    pub fn random_spec(&self) -> Result<Option<RandomProfileSpec>, TrackError> {
+        let Self::Random {
+            psd,
+            seed,
+            min_wavelength,
+            max_wavelength,
+            spacing,
+            track_length,
+            independent_rails,
+            fade_in,
+            ..
+        } = self
+        else {
+            return Ok(None);
+        };
+        Ok(Some(RandomProfileSpec {
+            psd: psd.build()?,
+            seed: *seed,
+            min_wavelength: *min_wavelength,
+            max_wavelength: *max_wavelength,
+            spacing: *spacing,
+            track_length: *track_length,
+            independent_rails: *independent_rails,
+            fade_in: *fade_in,
+        }))
+    }
+
+    /// The train speed (m/s) and each wheel's distance behind the leading wheel (m) of a moving
+    /// kind, `None` for `steps`.
+    pub fn motion(&self) -> Option<(f64, [f64; 4])> {
+        match self {
+            Self::Steps { .. } => None,
+            Self::Bump {
+                speed,
+                wheel_positions,
+                ..
+            }
+            | Self::Sine {
+                speed,
+                wheel_positions,
+                ..
+            }
+            | Self::Measured {
+                speed,
+                wheel_positions,
+                ..
+            }
+            | Self::Random {
+                speed,
+                wheel_positions,
+                ..
+            } => Some((*speed, *wheel_positions)),
+        }
+    }
+
     /// Validates the configuration and builds the track; a relative measured-profile path is
     /// taken relative to the working directory.
     ///
@@ -309,30 +369,15 @@ impl TrackConfig {
                 )
             }
             Self::Random {
-                psd,
-                seed,
-                min_wavelength,
-                max_wavelength,
-                spacing,
-                track_length,
-                independent_rails,
-                fade_in,
                 speed,
                 wheel_positions,
+                ..
             } => {
-                let psd = psd.build()?;
+                let Some(spec) = self.random_spec()? else {
+                    unreachable!("a random track has a random profile spec")
+                };
                 // Validate the cheap fields before generating.
                 check_motion(*speed, wheel_positions)?;
-                let spec = RandomProfileSpec {
-                    psd,
-                    seed: *seed,
-                    min_wavelength: *min_wavelength,
-                    max_wavelength: *max_wavelength,
-                    spacing: *spacing,
-                    track_length: *track_length,
-                    independent_rails: *independent_rails,
-                    fade_in: *fade_in,
-                };
                 (
                     TrackProfile::Random(RandomProfile::generate(&spec)?),
                     *speed,

@@ -3,6 +3,7 @@
 //!
 //! - [`time_plot`]: several runs of one quantity overlaid against time;
 //! - [`psd_plot`]: several power spectral densities overlaid on log–log axes;
+//! - [`bode_plot`]: the magnitude and phase of several frequency responses, two figures;
 //! - [`paper_figures`]: the paper's set (coach and bogie displacement, velocity and acceleration,
 //!   plus the coach-acceleration PSD) for a list of [`RunSeries`];
 //! - [`floor_figures`]: the two-bogie coach's floor acceleration and its PSD at each floor
@@ -20,4 +21,4 @@ mod plot;
 pub use error::PlotError;
 pub use figures::{paper_figures, psd_segment_len, BodySeries, RunSeries, COACH_ACCELERATION_PSD};
 pub use floor::{floor_figures, FloorRunSeries};
-pub use plot::{psd_plot, time_plot, Series, Spectrum, HEIGHT, WIDTH};
+pub use plot::{bode_plot, psd_plot, time_plot, Series, Spectrum, Transfer, HEIGHT, WIDTH};

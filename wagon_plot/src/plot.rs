@@ -81,7 +81,7 @@ pub fn time_plot(
             y: y_label,
         },
         &curves,
-        f64::NEG_INFINITY,
+        (f64::NEG_INFINITY, f64::INFINITY),
         legend,
         (x.0..x.1, &|v: &f64| linear_tick(*v, x_span)),
         (y.0..y.1, &|v: &f64| linear_tick(*v, y_span)),
@@ -122,6 +122,102 @@ pub fn psd_plot(
     y_label: &str,
     spectra: &[Spectrum<'_>],
 ) -> Result<(), PlotError> {
+    log_log_plot(path, title, y_label, spectra)
+}
+
+/// One frequency response: `magnitude[i]` (in the unit the magnitude label names) and
+/// `phase_deg[i]` (degrees) at `frequency_hz[i]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transfer<'a> {
+    /// Legend entry.
+    pub label: &'a str,
+    /// Frequencies, Hz.
+    pub frequency_hz: &'a [f64],
+    /// |H| at each frequency.
+    pub magnitude: &'a [f64],
+    /// arg H at each frequency, degrees (wrapped or not: a jump of more than 180° is drawn as a
+    /// break in the line, not as a vertical stroke).
+    pub phase_deg: &'a [f64],
+}
+
+/// The Bode diagram of `transfers`: the magnitudes on log–log axes written to `magnitude_path`,
+/// the phases on a log frequency axis written to `phase_path`, each a [`WIDTH`]×[`HEIGHT`] PNG.
+/// `magnitude_label` should carry the unit, e.g. `"|H| (m/s² per m)"`.
+///
+/// # Errors
+/// As [`psd_plot`], for either figure.
+pub fn bode_plot(
+    magnitude_path: &Path,
+    phase_path: &Path,
+    title: &str,
+    magnitude_label: &str,
+    transfers: &[Transfer<'_>],
+) -> Result<(), PlotError> {
+    let magnitudes: Vec<Spectrum<'_>> = transfers
+        .iter()
+        .map(|t| Spectrum {
+            label: t.label,
+            frequency_hz: t.frequency_hz,
+            density: t.magnitude,
+        })
+        .collect();
+    log_log_plot(
+        magnitude_path,
+        &format!("{title}: magnitude"),
+        magnitude_label,
+        &magnitudes,
+    )?;
+    let curves = transfers
+        .iter()
+        .map(|t| {
+            Curve::new(
+                phase_path,
+                t.label,
+                ("frequencies", t.frequency_hz),
+                ("phases", t.phase_deg),
+                false,
+            )
+            .map(|mut c| {
+                // A log frequency axis cannot show 0 Hz or below.
+                c.points.retain(|p| p.0 > 0.0);
+                c
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    if let Some(c) = curves.iter().find(|c| c.points.is_empty()) {
+        return Err(PlotError::EmptySeries {
+            path: phase_path.to_owned(),
+            label: c.label.clone(),
+            what: "point at a positive frequency",
+        });
+    }
+    let (x, y) = extent(phase_path, &curves)?;
+    let x = padded_log(x, 0.0);
+    let y = padded(y, 0.05);
+    let legend = legend_corner(&curves, x, y, |v| v);
+    let y_span = y.1 - y.0;
+    render(
+        phase_path,
+        Labels {
+            title: &format!("{title}: phase"),
+            x: "frequency (Hz)",
+            y: "phase (°)",
+        },
+        &curves,
+        (f64::NEG_INFINITY, 180.0),
+        legend,
+        ((x.0..x.1).log_scale(), &|v: &f64| decimal_tick(*v)),
+        (y.0..y.1, &|v: &f64| linear_tick(*v, y_span)),
+    )
+}
+
+/// Draws `spectra` overlaid on log–log axes; see [`psd_plot`].
+fn log_log_plot(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    spectra: &[Spectrum<'_>],
+) -> Result<(), PlotError> {
     let curves = spectra
         .iter()
         .map(|s| {
@@ -148,7 +244,7 @@ pub fn psd_plot(
             y: y_label,
         },
         &curves,
-        y.0,
+        (y.0, f64::INFINITY),
         legend,
         ((x.0..x.1).log_scale(), &|v: &f64| decimal_tick(*v)),
         ((y.0..y.1).log_scale(), &|v: &f64| power_tick(*v)),
@@ -324,12 +420,12 @@ struct Labels<'a> {
 type Axis<'f, C> = (C, &'f dyn Fn(&f64) -> String);
 
 /// Draws the curves on the given axes into an RGB buffer and writes it as PNG; the points below
-/// `y_floor` are left out.
+/// `y_floor` are left out, and a line is broken where it jumps by more than `max_jump`.
 fn render<X, Y>(
     path: &Path,
     labels: Labels<'_>,
     curves: &[Curve],
-    y_floor: f64,
+    (y_floor, max_jump): (f64, f64),
     legend: SeriesLabelPosition,
     (x, x_tick): Axis<'_, X>,
     (y, y_tick): Axis<'_, Y>,
@@ -376,7 +472,11 @@ where
         for (i, curve) in curves.iter().enumerate() {
             let color = PALETTE[i % PALETTE.len()];
             // Points below the axis would be drawn clamped onto it: the line is broken there.
-            for segment in curve.points.split(|&(_, v)| v < y_floor) {
+            let segments = curve
+                .points
+                .split(|&(_, v)| v < y_floor)
+                .flat_map(|s| s.chunk_by(|a, b| (b.1 - a.1).abs() <= max_jump));
+            for segment in segments {
                 let pixels = decimate(segment.iter().map(|p| chart.backend_coord(p)));
                 // A 2 px line as four 1 px lines: plotters fills wide polylines as one polygon,
                 // which leaves gaps and mitre spikes where a dense trace turns back sharply.

@@ -42,8 +42,8 @@ pub mod stochastic_response;
 mod two_bogie;
 
 pub use stochastic_response::{
-    rail_input_columns, stochastic_response, OutputStochastic, StochasticError,
-    StochasticResponse, StochasticTrack, WheelInputs,
+    rail_input_columns, stochastic_response, OutputStochastic, StochasticError, StochasticResponse,
+    StochasticTrack, WheelInputs,
 };
 pub use two_bogie::{
     two_bogie_track, two_bogie_wheel_positions, FloorFigures, TwoBogieClosedLoop,

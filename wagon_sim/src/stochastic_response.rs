@@ -192,7 +192,10 @@ pub enum StochasticError {
     /// The wheels' columns or positions do not fit the frequency response.
     InvalidWheels(String),
     /// A setting of the track is unusable.
-    InvalidTrack { name: &'static str, reason: String },
+    InvalidTrack {
+        name: &'static str,
+        reason: String,
+    },
     /// The frequency grid does not reach a band edge.
     GridDoesNotCoverBand {
         grid_hz: (f64, f64),
@@ -388,7 +391,10 @@ mod tests {
         let s: Vec<f64> = f.iter().map(|&f| t.temporal_psd(f, v)).collect();
         let variance = band_integral(&f, &s, (lo, hi), |_| 1.0).unwrap();
         let spatial = t.psd.band_variance(2.0 * PI / 100.0, 2.0 * PI / 1.0);
-        assert!((variance / spatial - 1.0).abs() < 1e-6, "{variance} {spatial}");
+        assert!(
+            (variance / spatial - 1.0).abs() < 1e-6,
+            "{variance} {spatial}"
+        );
     }
 
     #[test]

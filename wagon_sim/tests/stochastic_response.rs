@@ -88,11 +88,7 @@ fn compare(
     let mut worst: f64 = 0.0;
     for (out, time) in stochastic.outputs.iter().zip(time) {
         let direct = [out.rms_m_s2, out.wb_rms_m_s2, out.wk_rms_m_s2];
-        let differences: Vec<f64> = direct
-            .iter()
-            .zip(time)
-            .map(|(d, t)| d / t - 1.0)
-            .collect();
+        let differences: Vec<f64> = direct.iter().zip(time).map(|(d, t)| d / t - 1.0).collect();
         println!(
             "{model} {:32} rms {:.4e} ({:+.2} %), Wb {:.4e} ({:+.2} %), Wk {:.4e} ({:+.2} %)",
             out.output,
@@ -121,9 +117,8 @@ fn paper_model_stochastic_rms_matches_a_long_random_run() {
     let seed = 2024;
     let spec = spec(seed);
     let profile = TrackProfile::Random(RandomProfile::generate(&spec).unwrap());
-    let track = Track::Moving(
-        MovingTrack::new(profile, SPEED_M_S, DEFAULT_WHEEL_POSITIONS_M).unwrap(),
-    );
+    let track =
+        Track::Moving(MovingTrack::new(profile, SPEED_M_S, DEFAULT_WHEEL_POSITIONS_M).unwrap());
     let clock = StepClock::new(CONTROL_PERIOD_S, CONTROL_PERIOD_S).unwrap();
     let model = StateSpace::new(WagonParameters::default(), Coupling::Passive).unwrap();
     let plant = Plant::new(model.clone(), Actuator::default(), clock.physics_step()).unwrap();
@@ -144,7 +139,10 @@ fn paper_model_stochastic_rms_matches_a_long_random_run() {
     let time: Vec<[f64; 3]> = accelerations.iter().map(|a| time_figures(a)).collect();
     let frf = FrequencyResponse::of_paper(&model, &grid()).unwrap();
     let worst = compare("paper", &frf, &DEFAULT_WHEEL_POSITIONS_M, &spec, &time);
-    println!("paper model, seed {seed}: largest difference {:.2} %", 100.0 * worst);
+    println!(
+        "paper model, seed {seed}: largest difference {:.2} %",
+        100.0 * worst
+    );
 }
 
 #[test]
@@ -177,7 +175,10 @@ fn two_bogie_stochastic_rms_matches_a_long_random_run() {
     let frf = FrequencyResponse::of_two_bogie(&model, &grid()).unwrap();
     assert_eq!(frf.output_names.len(), time.len());
     let worst = compare("two_bogie", &frf, &positions, &spec, &time);
-    println!("two-bogie model, seed {seed}: largest difference {:.2} %", 100.0 * worst);
+    println!(
+        "two-bogie model, seed {seed}: largest difference {:.2} %",
+        100.0 * worst
+    );
 }
 
 /// Amplitude and phase of `y` at `frequency_hz`: the least-squares fit of
