@@ -160,7 +160,7 @@ fn two_bogie_stochastic_rms_matches_a_long_random_run() {
         TwoBogieClosedLoop::new(stepper, TwoBogieController::Passive, track, clock, None).unwrap();
     let steps = clock.steps_for(SETTLE_S + RECORD_S) as usize;
     // Front, centre, rear floor, front and rear bogie: the FRF's outputs.
-    let mut accelerations: Vec<Vec<f64>> = vec![Vec::with_capacity(steps); 5];
+    let mut accelerations: Vec<Vec<f64>> = (0..5).map(|_| Vec::with_capacity(steps)).collect();
     for _ in 0..steps {
         let step = closed_loop.step().unwrap();
         let samples = step
