@@ -6,8 +6,8 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 use wagon_plot::{
-    paper_figures, psd_plot, time_plot, BodySeries, PlotError, RunSeries, Series, Spectrum,
-    COACH_ACCELERATION_PSD, HEIGHT, WIDTH,
+    bode_plot, paper_figures, psd_plot, time_plot, BodySeries, PlotError, RunSeries, Series,
+    Spectrum, Transfer, COACH_ACCELERATION_PSD, HEIGHT, WIDTH,
 };
 
 /// A fresh, empty directory for one test under Cargo's scratch directory for integration tests.
@@ -346,4 +346,47 @@ fn unwritable_path_is_an_error_naming_it() {
     let e = paper_figures(&blocker.join("figs"), &runs()).unwrap_err();
     assert!(matches!(e, PlotError::CreateDir { .. }), "{e:?}");
     assert!(e.to_string().contains("blocker"), "{e}");
+}
+
+#[test]
+fn bode_plot_writes_magnitude_and_phase_and_refuses_a_short_phase() {
+    let dir = scratch("bode");
+    // A damped oscillator at 1 Hz: |H| and arg H, the phase wrapped to ±180°.
+    let f: Vec<f64> = (0..400)
+        .map(|i| 0.1 * 1000f64.powf(i as f64 / 399.0))
+        .collect();
+    let h: Vec<(f64, f64)> = f
+        .iter()
+        .map(|&f| {
+            let (re, im) = (1.0 - f * f, 0.4 * f);
+            let delay = -2.0 * PI * f * 0.3;
+            (
+                (re * re + im * im).sqrt().recip(),
+                (-im.atan2(re) + delay).to_degrees(),
+            )
+        })
+        .collect();
+    let magnitude: Vec<f64> = h.iter().map(|p| p.0).collect();
+    let phase: Vec<f64> = h
+        .iter()
+        .map(|p| (p.1 + 180.0).rem_euclid(360.0) - 180.0)
+        .collect();
+    let transfer = Transfer {
+        label: "oscillator",
+        frequency_hz: &f,
+        magnitude: &magnitude,
+        phase_deg: &phase,
+    };
+    let (m, p) = (dir.join("magnitude.png"), dir.join("phase.png"));
+    bode_plot(&m, &p, "oscillator", "|H|", &[transfer]).unwrap();
+    assert_figure(&m);
+    assert_figure(&p);
+    let short = Transfer {
+        phase_deg: &phase[1..],
+        ..transfer
+    };
+    match bode_plot(&m, &p, "oscillator", "|H|", &[short]) {
+        Err(PlotError::LengthMismatch { y_name, .. }) => assert_eq!(y_name, "phases"),
+        other => panic!("{other:?}"),
+    }
 }
