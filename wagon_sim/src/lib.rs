@@ -15,7 +15,9 @@
 //!
 //! [`paper_closed_loop_response`] and [`two_bogie_closed_loop_response`] give the frequency
 //! response of either loop, unsaturated, in the discrete form it runs (module
-//! `closed_loop_response`).
+//! `closed_loop_response`). [`stochastic_response`] is the frequency-domain counterpart of a
+//! random-track run: the response PSD and RMS figures of either model straight from its
+//! frequency response.
 //!
 //! ```
 //! use pid_controller::{SuspensionController, SuspensionControllerConfig};
@@ -40,11 +42,16 @@
 //! ```
 
 mod closed_loop_response;
+pub mod stochastic_response;
 mod two_bogie;
 
 pub use closed_loop_response::{
     paper_closed_loop_response, paper_open_loop_response, two_bogie_closed_loop_response,
     two_bogie_open_loop_response, ResponseError,
+};
+pub use stochastic_response::{
+    rail_input_columns, stochastic_response, OutputStochastic, StochasticError, StochasticResponse,
+    StochasticTrack, WheelInputs,
 };
 pub use two_bogie::{
     two_bogie_track, two_bogie_wheel_positions, FloorFigures, TwoBogieClosedLoop,
