@@ -20,8 +20,8 @@ use wagon_plant::two_bogie::{TwoBogieModel, VehicleParameters, VehiclePreset};
 use wagon_plant::{log_frequency_grid, Coupling, FrequencyResponse, StateSpace, C64};
 use wagon_plot::{bode_plot, psd_plot, Spectrum, Transfer};
 use wagon_sim::{
-    rail_input_columns, stochastic_response, two_bogie_wheel_positions, StochasticResponse,
-    StochasticTrack, WheelInputs,
+    rail_input_columns, stochastic_response, two_bogie_wheel_positions, ResponseError,
+    StochasticResponse, StochasticTrack, WheelInputs,
 };
 
 use crate::scenario::{AnyScenario, Model, BUILT_IN_SCENARIOS};
@@ -268,10 +268,9 @@ struct Analysis {
     source: String,
     /// The open-loop model's response, every output × every input.
     frf: FrequencyResponse,
-    /// The open-loop runs with their response (each run's own model).
-    runs: Vec<(String, FrequencyResponse)>,
-    /// Runs whose closed loop is not computed yet.
-    closed_runs: Vec<String>,
+    /// The runs with their response: the model's own for a passive run, the closed loop's (in
+    /// the discrete form the loop runs) for a run with a controller.
+    runs: Vec<(String, Loop, FrequencyResponse)>,
     wheel_positions_m: Vec<f64>,
     speed_m_s: Option<f64>,
     track: Option<StochasticTrack>,
@@ -327,9 +326,8 @@ fn analyse(args: &FrfArgs, grid: &[f64]) -> Result<Analysis> {
     Ok(Analysis {
         model: Model::TwoBogie,
         source: source.clone(),
-        runs: vec![("passive".to_owned(), frf.clone())],
+        runs: vec![("passive".to_owned(), Loop::Open, frf.clone())],
         frf,
-        closed_runs: Vec::new(),
         wheel_positions_m: two_bogie_wheel_positions(&vehicle).to_vec(),
         speed_m_s: args.speed,
         track,
@@ -356,12 +354,12 @@ fn analyse_scenario(scenario: AnyScenario, args: &FrfArgs, grid: &[f64]) -> Resu
                 .find(|r| r.controller.is_some())
                 .map_or(Coupling::Physical, |r| r.coupling);
             let mut runs = Vec::new();
-            let mut closed_runs = Vec::new();
             for run in &s.runs {
                 if run.controller.is_some() {
-                    closed_runs.push(run.name.clone());
+                    let closed = s.closed_loop(run)?.frequency_response(grid);
+                    push_closed(&mut runs, &mut notes, &run.name, closed);
                 } else {
-                    runs.push((run.name.clone(), paper(run.coupling)?));
+                    runs.push((run.name.clone(), Loop::Open, paper(run.coupling)?));
                 }
             }
             let motion = s.track.motion();
@@ -378,7 +376,6 @@ fn analyse_scenario(scenario: AnyScenario, args: &FrfArgs, grid: &[f64]) -> Resu
                 source: s.origin.clone(),
                 frf: paper(open_coupling)?,
                 runs,
-                closed_runs,
                 wheel_positions_m: motion.map_or(DEFAULT_WHEEL_POSITIONS_M, |m| m.1).to_vec(),
                 speed_m_s: speed,
                 track: stochastic_track(spec, args.track_class)?,
@@ -389,12 +386,14 @@ fn analyse_scenario(scenario: AnyScenario, args: &FrfArgs, grid: &[f64]) -> Resu
             let model = TwoBogieModel::new(s.vehicle)?;
             let frf = FrequencyResponse::of_two_bogie(&model, grid)?;
             let mut runs = Vec::new();
-            let mut closed_runs = Vec::new();
             for run in &s.runs {
                 if run.controller.kind() == "passive" {
-                    runs.push((run.name.clone(), frf.clone()));
+                    runs.push((run.name.clone(), Loop::Open, frf.clone()));
                 } else {
-                    closed_runs.push(run.name.clone());
+                    let closed = s
+                        .closed_loop(run, s.build_track()?)?
+                        .frequency_response(grid);
+                    push_closed(&mut runs, &mut notes, &run.name, closed);
                 }
             }
             let spec = s.track.random_spec()?;
@@ -403,13 +402,26 @@ fn analyse_scenario(scenario: AnyScenario, args: &FrfArgs, grid: &[f64]) -> Resu
                 source: s.origin.clone(),
                 frf,
                 runs,
-                closed_runs,
                 wheel_positions_m: two_bogie_wheel_positions(&s.vehicle).to_vec(),
                 speed_m_s: Some(args.speed.unwrap_or(s.speed)),
                 track: stochastic_track(spec, args.track_class)?,
                 notes,
             })
         }
+    }
+}
+
+/// A controlled run's closed-loop response into `runs`; a loop that is unstable without its
+/// limits has none, and gets a note instead.
+fn push_closed(
+    runs: &mut Vec<(String, Loop, FrequencyResponse)>,
+    notes: &mut Vec<String>,
+    name: &str,
+    closed: std::result::Result<FrequencyResponse, ResponseError>,
+) {
+    match closed {
+        Ok(frf) => runs.push((name.to_owned(), Loop::Closed, frf)),
+        Err(e) => notes.push(format!("run `{name}`: no frequency response: {e}")),
     }
 }
 
@@ -432,12 +444,12 @@ pub fn run(args: &FrfArgs) -> Result<String> {
     let analysis = analyse(args, &grid)?;
     let mut reports = Vec::new();
     if let Some(speed) = analysis.speed_m_s {
-        for (name, frf) in &analysis.runs {
+        for (name, loop_kind, frf) in &analysis.runs {
             reports.push((
                 name.clone(),
                 run_report(&RunInput {
                     name: name.clone(),
-                    loop_kind: Loop::Open,
+                    loop_kind: *loop_kind,
                     frf,
                     wheel_positions_m: analysis.wheel_positions_m.clone(),
                     speed_m_s: speed,
@@ -450,18 +462,6 @@ pub fn run(args: &FrfArgs) -> Result<String> {
         Some(dir) => plot(dir, &analysis, &reports)?,
         None => Vec::new(),
     };
-    let closed_note = (!analysis.closed_runs.is_empty()).then(|| {
-        format!(
-            "the runs with a controller ({}) need the closed-loop response, computed by a \
-             builder being added; only the open-loop runs are shown",
-            analysis
-                .closed_runs
-                .iter()
-                .map(|r| format!("`{r}`"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )
-    });
     let frf = &analysis.frf;
     if args.json {
         let mut transfer_functions = Vec::new();
@@ -505,7 +505,7 @@ pub fn run(args: &FrfArgs) -> Result<String> {
         ));
         out.push_str(&magnitude_table(frf, |k, o| frf.h[k][(o, column)].norm()));
     }
-    for note in analysis.notes.iter().chain(&closed_note) {
+    for note in &analysis.notes {
         out.push_str(&format!("note: {note}\n"));
     }
     for (_, report) in &reports {

@@ -56,9 +56,21 @@ fn a_two_bogie_scenario_gives_every_field_of_the_schema() {
         .iter()
         .any(|t| t["output"] == "car_body.centre.acceleration"
             && t["input"] == "rail_height.wheelset_1"));
-    // Only the passive run is open loop: the controlled ones wait for the closed-loop builder.
+    // The passive run is the open loop; the controlled ones close it (their own response).
     let runs = v["runs"].as_array().unwrap();
-    assert_eq!(runs.len(), 1, "{runs:?}");
+    let names: Vec<(&str, &str)> = runs
+        .iter()
+        .map(|r| (r["name"].as_str().unwrap(), r["loop"].as_str().unwrap()))
+        .collect();
+    assert_eq!(
+        names,
+        [
+            ("passive", "open"),
+            ("skyhook", "closed"),
+            ("modal_skyhook", "closed"),
+            ("lqg", "closed")
+        ]
+    );
     let run = &runs[0];
     assert_eq!(run["name"], "passive");
     assert_eq!(run["loop"], "open");
@@ -82,20 +94,42 @@ fn a_two_bogie_scenario_gives_every_field_of_the_schema() {
     }
 }
 
+/// Each controller of `two_bogie_random` lowers the centre-floor Wb RMS of the stochastic
+/// response, as it does in the time-domain runs of `wagon simulate`; the text shows every run.
 #[test]
-fn the_text_names_the_runs_waiting_for_the_closed_loop() {
+fn every_controller_lowers_the_stochastic_centre_floor_wb() {
+    let v = json(&["two_bogie_random", "--count", "300"]);
+    let centre_wb = |run: &serde_json::Value| {
+        run["stochastic"]["outputs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|o| o["output"] == "car_body.centre.acceleration")
+            .unwrap()["wb_rms_m_s2"]
+            .as_f64()
+            .unwrap()
+    };
+    let runs = v["runs"].as_array().unwrap();
+    let passive = centre_wb(&runs[0]);
+    for run in &runs[1..] {
+        let wb = centre_wb(run);
+        assert!(
+            wb < 0.95 * passive,
+            "{}: {wb} vs passive {passive}",
+            run["name"]
+        );
+    }
     let text = check(
         frf(&["two_bogie_random", "--count", "300"]),
         "wagon frf two_bogie_random",
     );
-    assert!(
-        text.contains("need the closed-loop response, computed by a builder being added"),
-        "{text}"
-    );
-    assert!(
-        text.contains("`skyhook`") && text.contains("`lqg`"),
-        "{text}"
-    );
+    for run in [
+        "`passive` (open loop)",
+        "`skyhook` (closed loop)",
+        "`lqg` (closed loop)",
+    ] {
+        assert!(text.contains(run), "{run}: {text}");
+    }
     assert!(text.contains("car_body.centre.acceleration"), "{text}");
     assert!(
         text.contains("FRA class 4") && text.contains("Wz"),

@@ -15,6 +15,9 @@
 //!    (its pitch-dominated response is narrow-band). The loops' physics step is
 //!    the control period (1 ms): both plants integrate by an exact zero-order hold, so the
 //!    scenarios' 0.1 ms sub-steps give the same samples to rounding, ten times slower.
+//!    The same holds with a controller in the loop, its closed-loop response
+//!    (`TwoBogieClosedLoop::frequency_response`) against the time run: skyhook and LQG on the
+//!    two-bogie coach, unsaturated (no force limit: the response is that of the linear loop).
 //! 2. Sine track: the FRF of the passive paper model against its steady response to a sine track
 //!    at three frequencies, amplitude and phase, within 1 %.
 
@@ -179,6 +182,58 @@ fn two_bogie_stochastic_rms_matches_a_long_random_run() {
         "two-bogie model, seed {seed}: largest difference {:.2} %",
         100.0 * worst
     );
+}
+
+/// The closed loops: the stochastic figures of each controller's closed-loop response against
+/// its own 600 s random run (seed 2024, as the passive check).
+#[test]
+fn two_bogie_closed_loop_stochastic_rms_matches_a_long_random_run() {
+    use pid_controller::{Lqg, LqgConfig, Skyhook, SkyhookConfig};
+    let spec = spec(2024);
+    let vehicle = VehicleParameters::manchester();
+    let positions = two_bogie_wheel_positions(&vehicle);
+    let profile = RandomProfile::generate(&spec).unwrap();
+    let clock = StepClock::new(CONTROL_PERIOD_S, CONTROL_PERIOD_S).unwrap();
+    let model = TwoBogieModel::new(vehicle).unwrap();
+    let controllers = [
+        (
+            "skyhook",
+            TwoBogieController::Skyhook(Skyhook::new(SkyhookConfig::default()).unwrap()),
+        ),
+        (
+            "lqg",
+            TwoBogieController::Lqg(Box::new(
+                Lqg::new(&model, clock.period(), LqgConfig::default()).unwrap(),
+            )),
+        ),
+    ];
+    for (name, controller) in controllers {
+        let track = Track::Moving(
+            MovingTrack::new(TrackProfile::Random(profile.clone()), SPEED_M_S, positions).unwrap(),
+        );
+        let stepper = ZohStepper20::new(model.clone(), clock.physics_step()).unwrap();
+        let mut closed_loop =
+            TwoBogieClosedLoop::new(stepper, controller, track, clock, None).unwrap();
+        let frf = closed_loop.frequency_response(&grid()).unwrap();
+        let steps = clock.steps_for(SETTLE_S + RECORD_S) as usize;
+        let mut accelerations: Vec<Vec<f64>> = (0..5).map(|_| Vec::with_capacity(steps)).collect();
+        for _ in 0..steps {
+            let step = closed_loop.step().unwrap();
+            let samples = step
+                .floor_acceleration
+                .into_iter()
+                .chain(step.bogie_acceleration);
+            for (series, a) in accelerations.iter_mut().zip(samples) {
+                series.push(a);
+            }
+        }
+        let time: Vec<[f64; 3]> = accelerations.iter().map(|a| time_figures(a)).collect();
+        let worst = compare(name, &frf, &positions, &spec, &time);
+        println!(
+            "two-bogie {name}: largest difference {:.2} %",
+            100.0 * worst
+        );
+    }
 }
 
 /// Amplitude and phase of `y` at `frequency_hz`: the least-squares fit of
