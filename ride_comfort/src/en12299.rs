@@ -64,7 +64,7 @@ impl Axis {
 }
 
 /// Samples in `seconds` at `sample_rate_hz`, at least 1.
-fn samples_in(seconds: f64, sample_rate_hz: f64) -> usize {
+pub(crate) fn samples_in(seconds: f64, sample_rate_hz: f64) -> usize {
     ((seconds * sample_rate_hz).round() as usize).max(1)
 }
 
@@ -172,13 +172,33 @@ impl MeanComfort {
             let block_rms: Vec<f64> = weighted.chunks_exact(block).map(rms).collect();
             entered.push((axis, percentile(block_rms, MEAN_COMFORT_PERCENTILE)));
         }
+        Ok(MeanComfort::of_percentiles(entered, first.len() / block))
+    }
+
+    /// N_MV of the 5 s block RMS values (m/s², weighted, at least one block) of each axis.
+    pub(crate) fn of_block_rms(axes: &[(Axis, &[f64])]) -> MeanComfort {
+        let blocks = axes.first().map_or(0, |(_, b)| b.len());
+        let entered = axes
+            .iter()
+            .map(|&(axis, block_rms)| {
+                (
+                    axis,
+                    percentile(block_rms.to_vec(), MEAN_COMFORT_PERCENTILE),
+                )
+            })
+            .collect();
+        MeanComfort::of_percentiles(entered, blocks)
+    }
+
+    /// The standard's formula over each axis's a_P95.
+    fn of_percentiles(mut entered: Vec<(Axis, f64)>, blocks: usize) -> MeanComfort {
         entered.sort_by_key(|(axis, _)| *axis);
         let sum_of_squares: f64 = entered.iter().map(|(_, p)| p * p).sum();
-        Ok(MeanComfort {
+        MeanComfort {
             n_mv: MEAN_COMFORT_FACTOR * sum_of_squares.sqrt(),
             axes: entered,
-            blocks: first.len() / block,
-        })
+            blocks,
+        }
     }
 
     /// N_MV of a vertical accelerometer alone: the vertical term.

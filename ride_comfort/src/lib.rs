@@ -15,7 +15,8 @@
 //! - Welch power spectral density [`welch_psd`];
 //! - a running-window calculator for live streams, [`RunningComfort`];
 //! - an acceleration record read from CSV, [`AccelerationRecord`], and all its figures,
-//!   [`RecordComfort`] (what `wagon comfort` prints);
+//!   [`RecordComfort`] (what `wagon comfort` prints), streamed row by row from the file
+//!   ([`CsvRows`] into [`StreamingComfort`]) so that an hour at 1 kHz is never held;
 //! - [`report`]: the figures of a wagon run per body, the comparison table of runs and the
 //!   per-sample CSV, from plain series (what `wagon simulate`, `wagon run` and
 //!   `wagon_bag analyze` print).
@@ -57,6 +58,7 @@ mod record_comfort;
 pub mod report;
 mod running;
 mod sperling;
+mod streaming_comfort;
 mod time_domain;
 mod weighting;
 
@@ -66,10 +68,10 @@ pub use en12299::{
 };
 pub use error::ComfortError;
 pub use label::ComfortLabel;
-pub use psd::{hann_window, welch_psd, Psd};
+pub use psd::{hann_window, welch_psd, Psd, StreamingWelch};
 pub use record::{
-    even_sample_rate, AccelerationRecord, CsvOptions, RecordAxis, RecordError, UnevenTime,
-    AXIS_COLUMNS, TIME_COLUMN, TIME_STEP_TOLERANCE,
+    even_sample_rate, AccelerationRecord, CsvOptions, CsvRows, RecordAxis, RecordError, UnevenTime,
+    AXIS_COLUMNS, RATE_LEAD_IN_ROWS, TIME_COLUMN, TIME_STEP_TOLERANCE,
 };
 pub use record_comfort::{AxisComfort, RecordComfort};
 pub use running::{PeriodicComfort, RunningComfort, WindowComfort, DEFAULT_COMFORT_WINDOW_S};
@@ -77,5 +79,6 @@ pub use sperling::{
     sperling_vertical_weighting, sperling_wz, sperling_wz_of_sine, SperlingDirection,
     SPERLING_BAND_HZ, SPERLING_SEGMENT_S,
 };
+pub use streaming_comfort::StreamingComfort;
 pub use time_domain::{peak_abs, rms, settling_time, settling_time_from};
 pub use weighting::{weighted_rms, UpwardStep, Weighting, WeightingFilter, WeightingParameters};

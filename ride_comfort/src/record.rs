@@ -76,13 +76,7 @@ impl std::error::Error for RecordError {}
 impl AccelerationRecord {
     /// Reads the CSV file at `path`.
     pub fn from_csv_file(path: &Path, options: &CsvOptions) -> Result<Self, RecordError> {
-        let source = path.display().to_string();
-        let file = std::fs::File::open(path).map_err(|e| RecordError {
-            source: source.clone(),
-            line: None,
-            reason: e.to_string(),
-        })?;
-        Self::from_csv(file, &source, options)
+        Self::from_rows(CsvRows::open(path, options)?)
     }
 
     /// Reads a CSV record from `reader`; `source` names it in errors.
@@ -91,6 +85,99 @@ impl AccelerationRecord {
         source: &str,
         options: &CsvOptions,
     ) -> Result<Self, RecordError> {
+        Self::from_rows(CsvRows::new(reader, source, options)?)
+    }
+
+    /// Holds every row of `rows`.
+    fn from_rows<R: Read>(mut rows: CsvRows<R>) -> Result<Self, RecordError> {
+        let mut axes: Vec<RecordAxis> = rows
+            .axes()
+            .into_iter()
+            .map(|(axis, column)| RecordAxis {
+                axis,
+                column,
+                samples: Vec::new(),
+            })
+            .collect();
+        while let Some(row) = rows.next_row()? {
+            for (a, &x) in axes.iter_mut().zip(row) {
+                a.samples.push(x);
+            }
+        }
+        Ok(AccelerationRecord {
+            sample_rate_hz: rows.sample_rate_hz(),
+            axes,
+        })
+    }
+
+    /// The samples of `axis`, if the record has it.
+    pub fn axis(&self, axis: Axis) -> Option<&[f64]> {
+        self.axes
+            .iter()
+            .find(|a| a.axis == axis)
+            .map(|a| a.samples.as_slice())
+    }
+
+    /// Samples per axis.
+    pub fn len(&self) -> usize {
+        self.axes.first().map_or(0, |a| a.samples.len())
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Rows of a record read from its CSV before the sample rate is fixed. The rate of a file with
+/// a `time` column is that of its first rows (their span, checked even as
+/// [`even_sample_rate`] checks a whole record), and every later row's step is checked against
+/// their median step: so a record streams in the memory of these rows, and a file no longer
+/// than them is judged exactly as a whole record is. 4 096 rows at 1 kHz span 4 s: a time
+/// rounded to 1 µs leaves the rate within 3·10⁻⁷.
+pub const RATE_LEAD_IN_ROWS: usize = 4096;
+
+/// A CSV record read row by row ([`CsvRows::next_row`]), each row's samples checked as it comes:
+/// what `wagon comfort` streams into [`crate::StreamingComfort`], and what
+/// [`AccelerationRecord::from_csv`] holds.
+#[derive(Debug)]
+pub struct CsvRows<R: Read> {
+    source: String,
+    csv: csv::Reader<R>,
+    header: Vec<String>,
+    /// The axis columns, in x, y, z order.
+    columns: Vec<(Axis, usize)>,
+    time: Option<usize>,
+    sample_rate_hz: f64,
+    /// The median step of the lead-in rows, s (with a `time` column).
+    step_s: f64,
+    previous_time_s: f64,
+    /// The lead-in rows' samples, row after row, and how many of them were handed out.
+    lead_in: Vec<f64>,
+    lead_in_given: usize,
+    record: csv::StringRecord,
+    /// The line of the last row read (1: the header).
+    line: u64,
+    /// The samples of the row handed out.
+    row: Vec<f64>,
+}
+
+impl CsvRows<std::fs::File> {
+    /// Opens the CSV file at `path` and reads its header and lead-in rows.
+    pub fn open(path: &Path, options: &CsvOptions) -> Result<Self, RecordError> {
+        let source = path.display().to_string();
+        let file = std::fs::File::open(path).map_err(|e| RecordError {
+            source: source.clone(),
+            line: None,
+            reason: e.to_string(),
+        })?;
+        CsvRows::new(file, &source, options)
+    }
+}
+
+impl<R: Read> CsvRows<R> {
+    /// Reads the header and the first [`RATE_LEAD_IN_ROWS`] rows of `reader` (`source` names it
+    /// in errors), which fix the sample rate.
+    pub fn new(reader: R, source: &str, options: &CsvOptions) -> Result<Self, RecordError> {
         let refuse = |line: Option<u64>, reason: String| RecordError {
             source: source.to_string(),
             line,
@@ -173,81 +260,138 @@ impl AccelerationRecord {
             _ => {}
         }
 
-        let mut samples: Vec<Vec<f64>> = vec![Vec::new(); columns.len()];
-        let mut times: Vec<f64> = Vec::new();
-        let mut row = csv::StringRecord::new();
-        let mut line: u64 = 1;
-        loop {
-            match csv.read_record(&mut row) {
-                Ok(true) => {}
-                Ok(false) => break,
-                Err(e) => {
-                    let at = e.position().map_or(line + 1, |p| p.line());
-                    return Err(refuse(Some(at), e.to_string()));
-                }
-            }
-            line = row.position().map_or(line + 1, |p| p.line());
-            let number = |index: usize| -> Result<f64, RecordError> {
-                let text = row.get(index).unwrap_or("");
-                match text.parse::<f64>() {
-                    Ok(x) if x.is_finite() => Ok(x),
-                    _ => Err(refuse(
-                        Some(line),
-                        format!(
-                            "column `{}`: `{text}` is not a finite number",
-                            header[index]
-                        ),
-                    )),
-                }
-            };
-            if let Some(t) = time {
-                times.push(number(t)?);
-            }
-            for (series, &(_, index)) in samples.iter_mut().zip(&columns) {
-                series.push(number(index)?);
-            }
+        let width = columns.len();
+        let mut rows = CsvRows {
+            source: source.to_string(),
+            csv,
+            header,
+            columns,
+            time,
+            sample_rate_hz: options.sample_rate_hz.unwrap_or(f64::NAN),
+            step_s: f64::NAN,
+            previous_time_s: f64::NAN,
+            lead_in: Vec::with_capacity(RATE_LEAD_IN_ROWS * width),
+            lead_in_given: 0,
+            record: csv::StringRecord::new(),
+            line: 1,
+            row: vec![0.0; width],
+        };
+        let mut times = Vec::new();
+        let mut lines = Vec::new();
+        while times.len() < RATE_LEAD_IN_ROWS {
+            let Some(t) = rows.read_row()? else { break };
+            times.push(t);
+            lines.push(rows.line);
+            rows.lead_in.extend_from_slice(&rows.row);
         }
-        if samples[0].len() < 2 {
+        if times.len() < 2 {
             return Err(refuse(
                 None,
-                format!("{} sample(s): a record needs at least 2", samples[0].len()),
+                format!("{} sample(s): a record needs at least 2", times.len()),
             ));
         }
-        let sample_rate_hz = match options.sample_rate_hz {
-            Some(rate) => rate,
-            None => {
-                even_sample_rate(&times).map_err(|e| refuse(Some(e.index as u64 + 2), e.reason))?
+        if rows.time.is_some() {
+            rows.sample_rate_hz =
+                even_sample_rate(&times).map_err(|e| refuse(Some(lines[e.index]), e.reason))?;
+            rows.step_s = median_step(&times);
+            rows.previous_time_s = times[times.len() - 1];
+        }
+        Ok(rows)
+    }
+
+    /// Reads the next row of the file into `self.row`: its time (NaN without a `time`
+    /// column), or `None` at the end.
+    fn read_row(&mut self) -> Result<Option<f64>, RecordError> {
+        match self.csv.read_record(&mut self.record) {
+            Ok(true) => {}
+            Ok(false) => return Ok(None),
+            Err(e) => {
+                let at = e.position().map_or(self.line + 1, |p| p.line());
+                return Err(self.refuse(at, e.to_string()));
+            }
+        }
+        self.line = self.record.position().map_or(self.line + 1, |p| p.line());
+        let (record, header, line, source) = (&self.record, &self.header, self.line, &self.source);
+        let number = |index: usize| -> Result<f64, RecordError> {
+            let text = record.get(index).unwrap_or("");
+            match text.parse::<f64>() {
+                Ok(x) if x.is_finite() => Ok(x),
+                _ => Err(RecordError {
+                    source: source.clone(),
+                    line: Some(line),
+                    reason: format!(
+                        "column `{}`: `{text}` is not a finite number",
+                        header[index]
+                    ),
+                }),
             }
         };
-        Ok(AccelerationRecord {
-            sample_rate_hz,
-            axes: columns
-                .iter()
-                .zip(samples)
-                .map(|(&(axis, index), samples)| RecordAxis {
-                    axis,
-                    column: header[index].clone(),
-                    samples,
-                })
-                .collect(),
-        })
+        let time = self.time.map(number).transpose()?.unwrap_or(f64::NAN);
+        for (sample, &(_, index)) in self.row.iter_mut().zip(&self.columns) {
+            *sample = number(index)?;
+        }
+        Ok(Some(time))
     }
 
-    /// The samples of `axis`, if the record has it.
-    pub fn axis(&self, axis: Axis) -> Option<&[f64]> {
-        self.axes
+    fn refuse(&self, line: u64, reason: String) -> RecordError {
+        RecordError {
+            source: self.source.clone(),
+            line: Some(line),
+            reason,
+        }
+    }
+
+    /// The next row's samples (m/s²), one per axis in the order of [`CsvRows::axes`], or `None`
+    /// after the last.
+    ///
+    /// # Errors
+    /// A cell that is not a finite number, a row of the wrong width (the line and column), and
+    /// a time that does not rise by the lead-in rows' step (the line).
+    pub fn next_row(&mut self) -> Result<Option<&[f64]>, RecordError> {
+        let width = self.row.len();
+        let held = self.lead_in.len() / width;
+        if self.lead_in_given < held {
+            let start = self.lead_in_given * width;
+            self.lead_in_given += 1;
+            return Ok(Some(&self.lead_in[start..start + width]));
+        }
+        if !self.lead_in.is_empty() {
+            self.lead_in = Vec::new();
+            self.lead_in_given = 0;
+        }
+        let Some(t) = self.read_row()? else {
+            return Ok(None);
+        };
+        if self.time.is_some() {
+            let previous = self.previous_time_s;
+            if t <= previous {
+                return Err(self.refuse(self.line, not_rising(t, previous)));
+            }
+            let dt = t - previous;
+            if off_step(dt, self.step_s) {
+                return Err(self.refuse(self.line, uneven_step(dt, self.step_s)));
+            }
+            self.previous_time_s = t;
+        }
+        Ok(Some(&self.row))
+    }
+
+    /// The sample rate, Hz: given, or from the lead-in rows' times.
+    pub fn sample_rate_hz(&self) -> f64 {
+        self.sample_rate_hz
+    }
+
+    /// The axes and the columns they are read from, in x, y, z order.
+    pub fn axes(&self) -> Vec<(Axis, String)> {
+        self.columns
             .iter()
-            .find(|a| a.axis == axis)
-            .map(|a| a.samples.as_slice())
+            .map(|&(axis, index)| (axis, self.header[index].clone()))
+            .collect()
     }
 
-    /// Samples per axis.
-    pub fn len(&self) -> usize {
-        self.axes.first().map_or(0, |a| a.samples.len())
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
+    /// The file (or what names the reader), as errors give it.
+    pub fn source(&self) -> &str {
+        &self.source
     }
 }
 
@@ -272,27 +416,40 @@ pub fn even_sample_rate(times: &[f64]) -> Result<f64, UnevenTime> {
     if let Some(i) = times.windows(2).position(|p| p[1] <= p[0]) {
         return Err(UnevenTime {
             index: i + 1,
-            reason: format!(
-                "time {} s does not rise from the previous row's {} s",
-                times[i + 1],
-                times[i]
-            ),
+            reason: not_rising(times[i + 1], times[i]),
         });
     }
-    let mut steps: Vec<f64> = times.windows(2).map(|p| p[1] - p[0]).collect();
-    steps.sort_by(f64::total_cmp);
-    let step = steps[steps.len() / 2];
+    let step = median_step(times);
     for (i, pair) in times.windows(2).enumerate() {
         let dt = pair[1] - pair[0];
-        if ((dt - step) / step).abs() > TIME_STEP_TOLERANCE {
+        if off_step(dt, step) {
             return Err(UnevenTime {
                 index: i + 1,
-                reason: format!(
-                    "time step {dt} s where the record's is {step} s: samples are uneven or missing"
-                ),
+                reason: uneven_step(dt, step),
             });
         }
     }
     // The rate from the whole span: the rounding of the logged times averages out.
     Ok((times.len() - 1) as f64 / (times[times.len() - 1] - times[0]))
+}
+
+/// The median step of rising `times` (at least 2), s.
+fn median_step(times: &[f64]) -> f64 {
+    let mut steps: Vec<f64> = times.windows(2).map(|p| p[1] - p[0]).collect();
+    steps.sort_by(f64::total_cmp);
+    steps[steps.len() / 2]
+}
+
+/// Whether the step `dt_s` strays from the record's `step_s` by more than
+/// [`TIME_STEP_TOLERANCE`].
+fn off_step(dt_s: f64, step_s: f64) -> bool {
+    ((dt_s - step_s) / step_s).abs() > TIME_STEP_TOLERANCE
+}
+
+fn not_rising(time_s: f64, previous_s: f64) -> String {
+    format!("time {time_s} s does not rise from the previous row's {previous_s} s")
+}
+
+fn uneven_step(dt_s: f64, step_s: f64) -> String {
+    format!("time step {dt_s} s where the record's is {step_s} s: samples are uneven or missing")
 }

@@ -6,9 +6,8 @@ use serde::Serialize;
 use crate::en12299::{Axis, ContinuousComfort, MeanComfort};
 use crate::error::ComfortError;
 use crate::record::AccelerationRecord;
-use crate::sperling::SperlingDirection;
-use crate::time_domain::{peak_abs, rms};
-use crate::weighting::{weighted_rms, Weighting};
+use crate::streaming_comfort::StreamingComfort;
+use crate::weighting::Weighting;
 
 /// The figures of one axis.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -49,56 +48,33 @@ pub struct RecordComfort {
 }
 
 impl RecordComfort {
-    /// The figures of `record`.
+    /// The figures of `record`: [`StreamingComfort`] fed its rows.
     ///
     /// # Errors
     /// [`ComfortError::SignalTooShort`] for less than 5 s (one EN 12299 window), and a sample
     /// rate too low for a weighting ([`ComfortError::SampleRateTooLow`]).
     pub fn of(record: &AccelerationRecord) -> Result<RecordComfort, ComfortError> {
-        let fs = record.sample_rate_hz;
-        let signals: Vec<(Axis, &[f64])> = record
+        let axes: Vec<(Axis, String)> = record
             .axes
             .iter()
-            .map(|a| (a.axis, a.samples.as_slice()))
+            .map(|a| (a.axis, a.column.clone()))
             .collect();
-        let mean_comfort = MeanComfort::of(&signals, fs)?;
-        let mut axes = Vec::with_capacity(record.axes.len());
-        for a in &record.axes {
-            let iso = match a.axis {
-                Axis::Vertical => Weighting::Wk,
-                Axis::Longitudinal | Axis::Lateral => Weighting::Wd,
-            };
-            let sperling = match a.axis {
-                Axis::Vertical => Some(SperlingDirection::Vertical),
-                Axis::Lateral => Some(SperlingDirection::Lateral),
-                Axis::Longitudinal => None,
-            };
-            let cc = ContinuousComfort::of(&a.samples, fs, a.axis)?;
-            axes.push(AxisComfort {
-                axis: a.axis,
-                source: a.column.clone(),
-                peak_m_s2: peak_abs(&a.samples),
-                rms_m_s2: rms(&a.samples),
-                iso_2631_rms_m_s2: weighted_rms(&a.samples, fs, iso)?,
-                iso_2631_weighting: iso,
-                en_12299_rms_m_s2: weighted_rms(&a.samples, fs, a.axis.weighting())?,
-                en_12299_weighting: a.axis.weighting(),
-                sperling_wz: sperling.map(|s| s.wz(&a.samples, fs)).transpose()?,
-                cc_max_m_s2: cc.max(),
-                a_p95_m_s2: mean_comfort
-                    .axes
-                    .iter()
-                    .find(|(axis, _)| *axis == a.axis)
-                    .map_or(f64::NAN, |(_, p)| *p),
-                cc,
+        let len = record.len();
+        if record.axes.iter().any(|a| a.samples.len() != len) {
+            return Err(ComfortError::InvalidParameter {
+                name: "signal length",
+                value: len as f64,
+                reason: "every axis needs as many samples as the first",
             });
         }
-        Ok(RecordComfort {
-            sample_rate_hz: fs,
-            samples: record.len(),
-            mean_comfort,
-            axes,
-        })
+        let mut comfort = StreamingComfort::new(record.sample_rate_hz, &axes)?;
+        let mut row = Vec::with_capacity(axes.len());
+        for i in 0..len {
+            row.clear();
+            row.extend(record.axes.iter().map(|a| a.samples[i]));
+            comfort.push(&row)?;
+        }
+        comfort.finish()
     }
 
     /// The figures as the table `wagon comfort` prints.

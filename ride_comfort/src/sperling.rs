@@ -31,7 +31,7 @@
 //! needs a bin inside the band, at least 1/30 s.
 
 use crate::error::{check_sample_rate, check_signal, ComfortError};
-use crate::psd::welch_psd;
+use crate::psd::{welch_psd, Psd};
 
 /// Lower and upper edge of the band Wz integrates over, Hz.
 pub const SPERLING_BAND_HZ: (f64, f64) = (0.5, 30.0);
@@ -91,8 +91,15 @@ impl SperlingDirection {
                 what: "Sperling's Wz (a PSD bin below 30 Hz)",
             });
         }
-        let segment = ((SPERLING_SEGMENT_S * sample_rate_hz).round() as usize).min(signal.len());
+        let segment = Self::segment_len(sample_rate_hz, signal.len());
         let psd = welch_psd(signal, sample_rate_hz, segment, segment / 2)?;
+        Ok(self.wz_of_psd(&psd))
+    }
+
+    /// Wz of an acceleration PSD ((m/s²)²/Hz): the sum of `B(f)²·G(f)` over the bins in the
+    /// band times the resolution, to the power 1/6.67 (what [`SperlingDirection::wz`] does
+    /// with the Welch PSD of a record, and [`crate::StreamingComfort`] with its streamed one).
+    pub fn wz_of_psd(self, psd: &Psd) -> f64 {
         let (low, high) = SPERLING_BAND_HZ;
         let weighted_power: f64 = psd
             .frequency_hz
@@ -102,7 +109,13 @@ impl SperlingDirection {
             .map(|(&f, &g)| self.weighting(f).powi(2) * g)
             .sum::<f64>()
             * psd.resolution_hz();
-        Ok((CM_PER_M_SQUARED * weighted_power).powf(EXPONENT))
+        (CM_PER_M_SQUARED * weighted_power).powf(EXPONENT)
+    }
+
+    /// The Welch segment of the PSD behind Wz, samples: [`SPERLING_SEGMENT_S`] at
+    /// `sample_rate_hz`, at most the record's `len`, half overlapping.
+    pub fn segment_len(sample_rate_hz: f64, len: usize) -> usize {
+        ((SPERLING_SEGMENT_S * sample_rate_hz).round() as usize).min(len)
     }
 
     /// Wz of a pure sine of peak amplitude `amplitude_m_s2` (m/s², sign ignored) at
