@@ -1,16 +1,15 @@
 //! `wagon comfort FILE`: every comfort figure of a measured acceleration record: a CSV file
-//! (`ride_comfort::AccelerationRecord`) or an Imu topic of a bag (`--topic`,
+//! (streamed row by row, `ride_comfort::CsvRows` into `ride_comfort::StreamingComfort`, so an
+//! hour at 1 kHz runs in the memory of a few 5 s windows) or an Imu topic of a bag (`--topic`,
 //! `wagon_bag_analysis::imu_record`), with `--json` and `--plot DIR` (the weighted spectra and the
 //! continuous comfort against time).
 
 use std::path::{Path, PathBuf};
 
-use ride_comfort::{
-    welch_psd, AccelerationRecord, Axis, CsvOptions, RecordComfort, WeightingFilter,
-};
+use ride_comfort::{Axis, CsvOptions, CsvRows, Psd, RecordComfort, StreamingComfort};
 use serde_json::json;
 use wagon_bag_transport::args::positive;
-use wagon_plot::{psd_plot, psd_segment_len, time_plot, Series, Spectrum};
+use wagon_plot::{psd_plot, time_plot, Series, Spectrum};
 
 /// The command line of `wagon comfort`.
 #[derive(Debug, Clone, clap::Args)]
@@ -57,8 +56,9 @@ fn is_bag(path: &Path) -> bool {
     path.is_dir() || path.extension().is_some_and(|e| e == "mcap")
 }
 
-/// Reads the record `args` name.
-pub fn read_record(args: &ComfortArgs) -> Result<AccelerationRecord> {
+/// Streams the record `args` name into the figures' accumulator: a CSV file row by row (it is
+/// never held), a bag's Imu topic from its record.
+pub fn read_comfort(args: &ComfortArgs) -> Result<StreamingComfort> {
     if is_bag(&args.file) {
         let Some(topic) = &args.topic else {
             return Err(format!(
@@ -70,7 +70,21 @@ pub fn read_record(args: &ComfortArgs) -> Result<AccelerationRecord> {
         if !args.axes.is_empty() || args.rate.is_some() {
             return Err("--axis and --rate are for CSV files; a bag's Imu gives both".into());
         }
-        return Ok(wagon_bag_analysis::imu_record(&args.file, topic)?);
+        let record = wagon_bag_analysis::imu_record(&args.file, topic)?;
+        let axes: Vec<(Axis, String)> = record
+            .axes
+            .iter()
+            .map(|a| (a.axis, a.column.clone()))
+            .collect();
+        let in_file = |e: ride_comfort::ComfortError| format!("{}: {e}", args.file.display());
+        let mut comfort = StreamingComfort::new(record.sample_rate_hz, &axes).map_err(in_file)?;
+        let mut row = Vec::with_capacity(axes.len());
+        for i in 0..record.len() {
+            row.clear();
+            row.extend(record.axes.iter().map(|a| a.samples[i]));
+            comfort.push(&row).map_err(in_file)?;
+        }
+        return Ok(comfort);
     }
     if args.topic.is_some() {
         return Err(format!(
@@ -83,16 +97,17 @@ pub fn read_record(args: &ComfortArgs) -> Result<AccelerationRecord> {
         axes: args.axes.clone(),
         sample_rate_hz: args.rate,
     };
-    Ok(AccelerationRecord::from_csv_file(&args.file, &options)?)
+    Ok(StreamingComfort::of_csv(CsvRows::open(&args.file, &options)?)?)
 }
 
 /// Runs `wagon comfort`: what it prints.
 pub fn run(args: &ComfortArgs) -> Result<String> {
-    let record = read_record(args)?;
-    let comfort =
-        RecordComfort::of(&record).map_err(|e| format!("{}: {e}", args.file.display()))?;
+    let streamed = read_comfort(args)?;
+    let comfort = streamed
+        .finish()
+        .map_err(|e| format!("{}: {e}", args.file.display()))?;
     let plots = match &args.plot {
-        Some(dir) => plot(dir, &record, &comfort)?,
+        Some(dir) => plot(dir, &streamed, &comfort)?,
         None => Vec::new(),
     };
     if args.json {
@@ -119,27 +134,26 @@ pub fn run(args: &ComfortArgs) -> Result<String> {
     Ok(out)
 }
 
-/// `DIR/comfort_psd.png`: each axis's PSD, unweighted and with its EN 12299 weighting;
+/// `DIR/comfort_psd.png`: each axis's PSD (the accumulator's Welch, Sperling's 5 s segments),
+/// unweighted and times the squared magnitude of its EN 12299 weighting;
 /// `DIR/comfort_cc.png`: each axis's Cc against time.
-fn plot(dir: &Path, record: &AccelerationRecord, comfort: &RecordComfort) -> Result<Vec<PathBuf>> {
+fn plot(dir: &Path, streamed: &StreamingComfort, comfort: &RecordComfort) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let fs = record.sample_rate_hz;
-    let segment = psd_segment_len(record.len());
     let mut psds = Vec::new();
-    for (a, figures) in record.axes.iter().zip(&comfort.axes) {
-        let weighted = WeightingFilter::new(figures.en_12299_weighting, fs)?.filter(&a.samples);
-        psds.push((
-            format!("{} ({})", a.axis.letter(), a.column),
-            welch_psd(&a.samples, fs, segment, segment / 2)?,
-        ));
-        psds.push((
-            format!(
-                "{}, {} weighted",
-                a.axis.letter(),
-                figures.en_12299_weighting.name()
-            ),
-            welch_psd(&weighted, fs, segment, segment / 2)?,
-        ));
+    for ((_, psd), figures) in streamed.spectra()?.into_iter().zip(&comfort.axes) {
+        let weighting = figures.en_12299_weighting;
+        let weighted = Psd {
+            frequency_hz: psd.frequency_hz.clone(),
+            density: psd
+                .frequency_hz
+                .iter()
+                .zip(&psd.density)
+                .map(|(&f, &g)| weighting.magnitude(f).powi(2) * g)
+                .collect(),
+        };
+        let letter = figures.axis.letter();
+        psds.push((format!("{letter} ({})", figures.source), psd));
+        psds.push((format!("{letter}, {} weighted", weighting.name()), weighted));
     }
     let spectra: Vec<Spectrum<'_>> = psds
         .iter()

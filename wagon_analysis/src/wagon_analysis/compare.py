@@ -98,25 +98,34 @@ def _repo_roots():
     return seen
 
 
-def find_wagon_bag() -> str:
-    """The ``wagon_bag`` executable: ``$WAGON_BAG``, ``$WAGON_BIN_DIR/wagon_bag``, ``wagon_bag`` on
-    PATH, else the newest of ``target/release`` and ``target/debug`` of this checkout."""
-    if os.environ.get("WAGON_BAG"):
-        return os.environ["WAGON_BAG"]
+def find_executable(name: str, env: str, build: str) -> str:
+    """The project executable ``name``: ``$<env>``, ``$WAGON_BIN_DIR/<name>``, ``name`` on PATH, else
+    the newest of ``target/release`` and ``target/debug`` of this checkout; ``build`` is the cargo
+    command the error suggests."""
+    if os.environ.get(env):
+        return os.environ[env]
     if os.environ.get("WAGON_BIN_DIR"):
-        p = Path(os.environ["WAGON_BIN_DIR"]) / "wagon_bag"
+        p = Path(os.environ["WAGON_BIN_DIR"]) / name
         if p.exists():
             return str(p)
-    on_path = shutil.which("wagon_bag")
+    on_path = shutil.which(name)
     if on_path:
         return on_path
-    candidates = [r / "target" / kind / "wagon_bag" for r in _repo_roots() for kind in ("release", "debug")]
+    candidates = [r / "target" / kind / name for r in _repo_roots() for kind in ("release", "debug")]
     existing = [c for c in candidates if c.exists()]
     if existing:
         return str(max(existing, key=lambda c: c.stat().st_mtime))
-    raise AnalysisError(
-        "wagon_bag not found (set WAGON_BAG, put it on PATH, or build it: cargo build --release -p wagon_bag_cli)"
-    )
+    raise AnalysisError(f"{name} not found (set {env}, put it on PATH, or build it: {build})")
+
+
+def find_wagon_bag() -> str:
+    """The ``wagon_bag`` executable (:func:`find_executable`, ``$WAGON_BAG``)."""
+    return find_executable("wagon_bag", "WAGON_BAG", "cargo build --release -p wagon_bag_cli")
+
+
+def find_wagon() -> str:
+    """The ``wagon`` executable (:func:`find_executable`, ``$WAGON``)."""
+    return find_executable("wagon", "WAGON", "cargo build --release -p launch_scripts")
 
 
 def rust_analyze(bag, compare_with=None, extra_args=()) -> dict:
