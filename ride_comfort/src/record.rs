@@ -183,15 +183,16 @@ impl<R: Read> CsvRows<R> {
             line,
             reason,
         };
+        // Cells are trimmed as they are parsed: csv's own trimming builds a new record per row,
+        // which took a third of the time of an hour's file.
         let mut csv = csv::ReaderBuilder::new()
             .has_headers(true)
-            .trim(csv::Trim::All)
             .from_reader(reader);
         let header: Vec<String> = csv
             .headers()
             .map_err(|e| refuse(Some(1), e.to_string()))?
             .iter()
-            .map(str::to_string)
+            .map(|h| h.trim().to_string())
             .collect();
         let column = |name: &str| header.iter().position(|h| h == name);
 
@@ -313,7 +314,7 @@ impl<R: Read> CsvRows<R> {
         self.line = self.record.position().map_or(self.line + 1, |p| p.line());
         let (record, header, line, source) = (&self.record, &self.header, self.line, &self.source);
         let number = |index: usize| -> Result<f64, RecordError> {
-            let text = record.get(index).unwrap_or("");
+            let text = record.get(index).unwrap_or("").trim();
             match text.parse::<f64>() {
                 Ok(x) if x.is_finite() => Ok(x),
                 _ => Err(RecordError {

@@ -3,7 +3,7 @@
 The script writes a CSV record (`time` and `a_z`, or `a_x,a_y,a_z` with `--axes xyz`): white noise
 through a 1.2 Hz car-body resonance plus an 8 Hz bogie tone, the kind of floor acceleration a
 logger records. It then times `wagon comfort FILE --json` as a child process (parse included) and
-takes the child's peak RSS and CPU time from `os.wait4`; and times the Python route on the same
+takes its peak RSS and CPU time from `/usr/bin/time`; and times the Python route on the same
 file: `pandas.read_csv`, `scipy.signal.welch` with Sperling's segments (5 s, periodic Hann, half
 overlapping, constant detrend: what `ride_comfort` uses), the EN 12299 Wb RMS as
 `sqrt(Σ |Wb(f)|² G(f) Δf)` with the analytic Wb magnitude, and Sperling's Wz as
@@ -20,9 +20,9 @@ import argparse
 import json
 import os
 import statistics
+import subprocess
 import sys
 import tempfile
-import time
 
 import numpy as np
 import pandas as pd
@@ -75,27 +75,16 @@ def write_record(path, seconds, rate_hz, axes, seed=15):
 
 
 def run_wagon_measured(wagon, path):
-    """One `wagon comfort PATH --json`: wall s, CPU s and peak RSS (KiB) of this child alone (its
-    own rusage from wait4), and the figures."""
-    start = time.perf_counter()
-    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
-        pid = os.posix_spawn(
-            wagon,
-            [wagon, "comfort", path, "--json"],
-            os.environ,
-            file_actions=[
-                (os.POSIX_SPAWN_DUP2, out.fileno(), 1),
-                (os.POSIX_SPAWN_DUP2, err.fileno(), 2),
-            ],
-        )
-        _, status, usage = os.wait4(pid, 0)
-        wall = time.perf_counter() - start
-        out.seek(0)
-        err.seek(0)
-        if os.waitstatus_to_exitcode(status) != 0:
-            sys.exit(f"comfort_welch.py: wagon comfort failed: {err.read().decode()}")
-        figures = json.loads(out.read())
-    return wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss, figures
+    """One `wagon comfort PATH --json` under /usr/bin/time: wall s, CPU s and peak RSS (KiB) of the
+    child, and the figures. (Not os.wait4 of a child of this process: the peak RSS of a child
+    forked from a Python holding the record starts at the parent's.)"""
+    with tempfile.NamedTemporaryFile("r", suffix=".time") as usage:
+        cmd = ["/usr/bin/time", "-f", "%e %U %S %M", "-o", usage.name, wagon, "comfort", path, "--json"]
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        if done.returncode != 0:
+            sys.exit(f"comfort_welch.py: wagon comfort failed: {done.stderr}")
+        wall, user, system, rss_kib = usage.read().split()[-4:]
+    return float(wall), float(user) + float(system), int(rss_kib), json.loads(done.stdout)
 
 
 def python_figures(path, rate_hz):
