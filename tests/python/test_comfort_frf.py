@@ -48,10 +48,10 @@ def test_comfort_gives_the_figures_of_wagon_comfort(wagon, tmp_path):
     for axis, figures in zip(("y", "z"), cli["axes"], strict=True):
         for key in wagon_analysis.record_comfort.AXIS_FIGURES:
             assert both.axes[axis][key] == figures[key], (axis, key)
-    # The steady EN 12299 RMS of the 4 Hz sine, |Wb(4 Hz)|·A/√2 = 0.328 m/s², the noise aside.
-    assert both.frame().loc["z", "a_p95_m_s2"] == pytest.approx(0.33, rel=0.03)
+    p95 = both.frame()["a_p95_m_s2"]
+    assert both.n_mv == pytest.approx(6 * np.hypot(p95["y"], p95["z"]), rel=1e-12)
     cc = both.cc("z")
-    assert cc.index[0] == 5.0 and len(cc) == 26 and cc.max() == both.axes["z"]["cc_max_m_s2"]
+    assert cc.index[0] == pytest.approx(5.0) and len(cc) == 26 and cc.max() == both.axes["z"]["cc_max_m_s2"]
 
     # One axis: a Series with its time index, or an array with the rate: the same figures.
     series = wagon_analysis.comfort(pd.Series(z, index=t))

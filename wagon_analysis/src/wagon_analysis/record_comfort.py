@@ -127,7 +127,7 @@ def comfort(series, axis: str = "z", sample_rate_hz: float | None = None) -> Com
     try:
         with os.fdopen(fd, "w") as f:
             # 17 significant digits: the CSV gives `wagon comfort` the very doubles of the series.
-            frame.to_csv(f, index=False, float_format="%.17g")
+            frame.to_csv(f, index=False, float_format="%.17g", na_rep="NaN")
         cmd = [exe, "comfort", path, "--json"]
         if sample_rate_hz is not None:
             cmd += ["--rate", repr(float(sample_rate_hz))]
