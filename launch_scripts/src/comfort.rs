@@ -97,7 +97,9 @@ pub fn read_comfort(args: &ComfortArgs) -> Result<StreamingComfort> {
         axes: args.axes.clone(),
         sample_rate_hz: args.rate,
     };
-    Ok(StreamingComfort::of_csv(CsvRows::open(&args.file, &options)?)?)
+    Ok(StreamingComfort::of_csv(CsvRows::open(
+        &args.file, &options,
+    )?)?)
 }
 
 /// Runs `wagon comfort`: what it prints.

@@ -87,7 +87,11 @@ fn bench_hour(c: &mut Criterion) {
                 for (k, &x) in z.iter().enumerate() {
                     // The other axes: the same signal shifted, so that they differ.
                     for (j, r) in row.iter_mut().enumerate() {
-                        *r = if j == 0 { x } else { z[(k + 997 * j) % z.len()] };
+                        *r = if j == 0 {
+                            x
+                        } else {
+                            z[(k + 997 * j) % z.len()]
+                        };
                     }
                     comfort.push(black_box(&row)).unwrap();
                 }
