@@ -1,7 +1,8 @@
 """wagon_analysis.comfort (the figures of `wagon comfort` for a Series, an array or a DataFrame) and
 the `wagon frf --json` readers (frf_frame, frf_profile_frame, frf_stochastic_frame) on a small
-hand-written JSON in the schema of notes/frf_json.md. No DDS; the comfort tests need the `wagon`
-binary (target/debug unless WAGON_BIN_DIR says otherwise)."""
+hand-written JSON in the schema docs/DESIGN.md gives for `wagon frf`, and on the command's own
+output. No DDS; the tests that run `wagon` need the binary (target/debug unless WAGON_BIN_DIR says
+otherwise)."""
 
 import json
 import subprocess
@@ -193,3 +194,24 @@ def test_frf_readers_name_what_is_wrong(tmp_path):
         wagon_analysis.frf_frame("{not json")
     with pytest.raises(FrfJsonError, match="missing.json"):
         wagon_analysis.frf_frame(tmp_path / "missing.json")
+
+
+def test_the_readers_take_what_wagon_frf_prints(wagon):
+    done = subprocess.run(
+        [wagon, "frf", "two_bogie_random", "--count", "200", "--json"], capture_output=True, text=True, check=True
+    )
+    printed = json.loads(done.stdout)
+    df = wagon_analysis.frf_frame(done.stdout)
+    # five outputs (three floor points, two bogies) x six inputs (four wheelsets, two actuators)
+    assert len(df) == 5 * 6 * 200 and df.attrs["model"] == "two_bogie"
+    first = printed["transfer_functions"][0]
+    rows = df[(df["output"] == first["output"]) & (df["input"] == first["input"])]
+    np.testing.assert_array_equal(rows["re"], first["re"])
+    np.testing.assert_allclose(rows["magnitude"], np.hypot(first["re"], first["im"]), rtol=1e-15)
+    figures = wagon_analysis.frf_stochastic_frame(printed).set_index(["run", "output"])
+    centre = figures.xs("car_body.centre.acceleration", level="output")["wb_rms_m_s2"]
+    assert list(centre.index) == ["passive", "skyhook", "modal_skyhook", "lqg"]
+    # every controller lowers the centre-floor Wb RMS, as in the Rust table
+    assert (centre.iloc[1:] < centre["passive"]).all()
+    profile = wagon_analysis.frf_profile_frame(printed)
+    assert set(profile.loc[profile["run"] == "lqg", "loop"]) == {"closed"}
