@@ -154,7 +154,9 @@ pub struct CsvRows<R: Read> {
     /// The lead-in rows' samples, row after row, and how many of them were handed out.
     lead_in: Vec<f64>,
     lead_in_given: usize,
-    record: csv::StringRecord,
+    /// Bytes, not a `StringRecord`: only the cells read need be UTF-8, and checking the
+    /// whole row was a good part of the time of an hour's file.
+    record: csv::ByteRecord,
     /// The line of the last row read (1: the header).
     line: u64,
     /// The samples of the row handed out.
@@ -187,6 +189,7 @@ impl<R: Read> CsvRows<R> {
         // which took a third of the time of an hour's file.
         let mut csv = csv::ReaderBuilder::new()
             .has_headers(true)
+            .buffer_capacity(1 << 16)
             .from_reader(reader);
         let header: Vec<String> = csv
             .headers()
@@ -273,7 +276,7 @@ impl<R: Read> CsvRows<R> {
             previous_time_s: f64::NAN,
             lead_in: Vec::with_capacity(RATE_LEAD_IN_ROWS * width),
             lead_in_given: 0,
-            record: csv::StringRecord::new(),
+            record: csv::ByteRecord::new(),
             line: 1,
             row: vec![0.0; width],
         };
@@ -303,7 +306,7 @@ impl<R: Read> CsvRows<R> {
     /// Reads the next row of the file into `self.row`: its time (NaN without a `time`
     /// column), or `None` at the end.
     fn read_row(&mut self) -> Result<Option<f64>, RecordError> {
-        match self.csv.read_record(&mut self.record) {
+        match self.csv.read_byte_record(&mut self.record) {
             Ok(true) => {}
             Ok(false) => return Ok(None),
             Err(e) => {
@@ -314,15 +317,16 @@ impl<R: Read> CsvRows<R> {
         self.line = self.record.position().map_or(self.line + 1, |p| p.line());
         let (record, header, line, source) = (&self.record, &self.header, self.line, &self.source);
         let number = |index: usize| -> Result<f64, RecordError> {
-            let text = record.get(index).unwrap_or("").trim();
-            match text.parse::<f64>() {
-                Ok(x) if x.is_finite() => Ok(x),
+            let bytes = record.get(index).unwrap_or_default().trim_ascii();
+            match std::str::from_utf8(bytes).map(str::parse::<f64>) {
+                Ok(Ok(x)) if x.is_finite() => Ok(x),
                 _ => Err(RecordError {
                     source: source.clone(),
                     line: Some(line),
                     reason: format!(
-                        "column `{}`: `{text}` is not a finite number",
-                        header[index]
+                        "column `{}`: `{}` is not a finite number",
+                        header[index],
+                        String::from_utf8_lossy(bytes)
                     ),
                 }),
             }

@@ -285,12 +285,15 @@ impl StreamingComfort {
         })
     }
 
-    /// Streams every row of a CSV record into a new accumulator; the file is never held.
+    /// Streams every row of a CSV record into a new accumulator; the file is never held. The
+    /// parsing (two thirds of the time) runs on a thread of its own, handing batches of
+    /// [`CSV_BATCH_ROWS`] rows over a channel of [`CSV_BATCHES_IN_FLIGHT`], so the memory stays
+    /// that of a few batches whatever the file's length.
     ///
     /// # Errors
     /// Those of the rows ([`CsvRows`]: the file, line and column), and a figure that cannot be
     /// computed at the file's rate (the file named, no line).
-    pub fn of_csv<R: Read>(mut rows: CsvRows<R>) -> Result<StreamingComfort, RecordError> {
+    pub fn of_csv<R: Read + Send>(mut rows: CsvRows<R>) -> Result<StreamingComfort, RecordError> {
         let source = rows.source().to_string();
         let refuse = |e: ComfortError| RecordError {
             source: source.clone(),
@@ -299,9 +302,44 @@ impl StreamingComfort {
         };
         let mut comfort =
             StreamingComfort::new(rows.sample_rate_hz(), &rows.axes()).map_err(refuse)?;
-        while let Some(row) = rows.next_row()? {
-            comfort.push(row).map_err(refuse)?;
-        }
-        Ok(comfort)
+        let width = rows.axes().len();
+        let (batches, received) =
+            std::sync::mpsc::sync_channel::<Result<Vec<f64>, RecordError>>(CSV_BATCHES_IN_FLIGHT);
+        std::thread::scope(|scope| {
+            scope.spawn(move || loop {
+                let mut batch = Vec::with_capacity(CSV_BATCH_ROWS * width);
+                let mut last = false;
+                while batch.len() < CSV_BATCH_ROWS * width {
+                    match rows.next_row() {
+                        Ok(Some(row)) => batch.extend_from_slice(row),
+                        Ok(None) => {
+                            last = true;
+                            break;
+                        }
+                        Err(e) => {
+                            // The rows before the fault are sent first, then the fault.
+                            let _ = batches.send(Ok(batch));
+                            let _ = batches.send(Err(e));
+                            return;
+                        }
+                    }
+                }
+                // A closed channel: the accumulator refused a row and stopped reading.
+                if batches.send(Ok(batch)).is_err() || last {
+                    return;
+                }
+            });
+            for batch in received {
+                for row in batch?.chunks_exact(width) {
+                    comfort.push(row).map_err(refuse)?;
+                }
+            }
+            Ok(comfort)
+        })
     }
 }
+
+/// Rows per batch handed from the CSV parser to the accumulator.
+pub const CSV_BATCH_ROWS: usize = 8192;
+/// Batches on their way at most (with the one being parsed and the one being added).
+pub const CSV_BATCHES_IN_FLIGHT: usize = 2;
