@@ -148,21 +148,14 @@ fn paper_model_stochastic_rms_matches_a_long_random_run() {
     );
 }
 
-#[test]
-fn two_bogie_stochastic_rms_matches_a_long_random_run() {
-    let seed = 2024;
-    let spec = spec(seed);
-    let vehicle = VehicleParameters::manchester();
-    let positions = two_bogie_wheel_positions(&vehicle);
-    let profile = TrackProfile::Random(RandomProfile::generate(&spec).unwrap());
-    let track = Track::Moving(MovingTrack::new(profile, SPEED_M_S, positions).unwrap());
-    let clock = StepClock::new(CONTROL_PERIOD_S, CONTROL_PERIOD_S).unwrap();
-    let model = TwoBogieModel::new(vehicle).unwrap();
-    let stepper = ZohStepper20::new(model.clone(), clock.physics_step()).unwrap();
-    let mut closed_loop =
-        TwoBogieClosedLoop::new(stepper, TwoBogieController::Passive, track, clock, None).unwrap();
-    let steps = clock.steps_for(SETTLE_S + RECORD_S) as usize;
-    // Front, centre, rear floor, front and rear bogie: the FRF's outputs.
+fn clock() -> StepClock {
+    StepClock::new(CONTROL_PERIOD_S, CONTROL_PERIOD_S).unwrap()
+}
+
+/// [`time_figures`] of the front, centre and rear floor and the front and rear bogie (the
+/// FRF's outputs) over a [`SETTLE_S`] + [`RECORD_S`] run of `closed_loop`.
+fn two_bogie_time_figures(closed_loop: &mut TwoBogieClosedLoop) -> Vec<[f64; 3]> {
+    let steps = closed_loop.clock().steps_for(SETTLE_S + RECORD_S) as usize;
     let mut accelerations: Vec<Vec<f64>> = (0..5).map(|_| Vec::with_capacity(steps)).collect();
     for _ in 0..steps {
         let step = closed_loop.step().unwrap();
@@ -174,7 +167,23 @@ fn two_bogie_stochastic_rms_matches_a_long_random_run() {
             series.push(a);
         }
     }
-    let time: Vec<[f64; 3]> = accelerations.iter().map(|a| time_figures(a)).collect();
+    accelerations.iter().map(|a| time_figures(a)).collect()
+}
+
+#[test]
+fn two_bogie_stochastic_rms_matches_a_long_random_run() {
+    let seed = 2024;
+    let spec = spec(seed);
+    let vehicle = VehicleParameters::manchester();
+    let positions = two_bogie_wheel_positions(&vehicle);
+    let profile = TrackProfile::Random(RandomProfile::generate(&spec).unwrap());
+    let track = Track::Moving(MovingTrack::new(profile, SPEED_M_S, positions).unwrap());
+    let model = TwoBogieModel::new(vehicle).unwrap();
+    let stepper = ZohStepper20::new(model.clone(), CONTROL_PERIOD_S).unwrap();
+    let mut closed_loop =
+        TwoBogieClosedLoop::new(stepper, TwoBogieController::Passive, track, clock(), None)
+            .unwrap();
+    let time = two_bogie_time_figures(&mut closed_loop);
     let frf = FrequencyResponse::of_two_bogie(&model, &grid()).unwrap();
     assert_eq!(frf.output_names.len(), time.len());
     let worst = compare("two_bogie", &frf, &positions, &spec, &time);
@@ -193,7 +202,6 @@ fn two_bogie_closed_loop_stochastic_rms_matches_a_long_random_run() {
     let vehicle = VehicleParameters::manchester();
     let positions = two_bogie_wheel_positions(&vehicle);
     let profile = RandomProfile::generate(&spec).unwrap();
-    let clock = StepClock::new(CONTROL_PERIOD_S, CONTROL_PERIOD_S).unwrap();
     let model = TwoBogieModel::new(vehicle).unwrap();
     let controllers = [
         (
@@ -203,7 +211,7 @@ fn two_bogie_closed_loop_stochastic_rms_matches_a_long_random_run() {
         (
             "lqg",
             TwoBogieController::Lqg(Box::new(
-                Lqg::new(&model, clock.period(), LqgConfig::default()).unwrap(),
+                Lqg::new(&model, CONTROL_PERIOD_S, LqgConfig::default()).unwrap(),
             )),
         ),
     ];
@@ -211,23 +219,11 @@ fn two_bogie_closed_loop_stochastic_rms_matches_a_long_random_run() {
         let track = Track::Moving(
             MovingTrack::new(TrackProfile::Random(profile.clone()), SPEED_M_S, positions).unwrap(),
         );
-        let stepper = ZohStepper20::new(model.clone(), clock.physics_step()).unwrap();
+        let stepper = ZohStepper20::new(model.clone(), CONTROL_PERIOD_S).unwrap();
         let mut closed_loop =
-            TwoBogieClosedLoop::new(stepper, controller, track, clock, None).unwrap();
+            TwoBogieClosedLoop::new(stepper, controller, track, clock(), None).unwrap();
         let frf = closed_loop.frequency_response(&grid()).unwrap();
-        let steps = clock.steps_for(SETTLE_S + RECORD_S) as usize;
-        let mut accelerations: Vec<Vec<f64>> = (0..5).map(|_| Vec::with_capacity(steps)).collect();
-        for _ in 0..steps {
-            let step = closed_loop.step().unwrap();
-            let samples = step
-                .floor_acceleration
-                .into_iter()
-                .chain(step.bogie_acceleration);
-            for (series, a) in accelerations.iter_mut().zip(samples) {
-                series.push(a);
-            }
-        }
-        let time: Vec<[f64; 3]> = accelerations.iter().map(|a| time_figures(a)).collect();
+        let time = two_bogie_time_figures(&mut closed_loop);
         let worst = compare(name, &frf, &positions, &spec, &time);
         println!(
             "two-bogie {name}: largest difference {:.2} %",
