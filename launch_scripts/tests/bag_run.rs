@@ -199,7 +199,8 @@ fn analyze_of_the_bags_gives_the_figures_of_wagon_simulate_exactly() {
         .filter(|l| l.ends_with('%'))
         .map(|l| l.rsplit("  ").next().unwrap().trim())
         .collect();
-    assert_eq!(improvement.len(), 14, "{text}");
+    // Ten figures per body (peaks, RMS, settling, Wk, Sperling, Wb, Cc_z, N_MV), two bodies.
+    assert_eq!(improvement.len(), 20, "{text}");
     assert!(improvement.contains(&"+95.8 %"), "{improvement:?}");
 
     // One bag alone: its own column.
