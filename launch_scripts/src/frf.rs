@@ -385,14 +385,15 @@ fn analyse_scenario(scenario: AnyScenario, args: &FrfArgs, grid: &[f64]) -> Resu
         AnyScenario::TwoBogie(s) => {
             let model = TwoBogieModel::new(s.vehicle)?;
             let frf = FrequencyResponse::of_two_bogie(&model, grid)?;
+            // The loop needs a track to be built; its response does not depend on it, so one
+            // track (a random one is a whole generated profile) serves every controlled run.
+            let track = s.build_track()?;
             let mut runs = Vec::new();
             for run in &s.runs {
                 if run.controller.kind() == "passive" {
                     runs.push((run.name.clone(), Loop::Open, frf.clone()));
                 } else {
-                    let closed = s
-                        .closed_loop(run, s.build_track()?)?
-                        .frequency_response(grid);
+                    let closed = s.closed_loop(run, track.clone())?.frequency_response(grid);
                     push_closed(&mut runs, &mut notes, &run.name, closed);
                 }
             }
