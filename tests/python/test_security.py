@@ -110,7 +110,7 @@ class Forger:
 def run_next_to_forger(tmp_path, same_domain):
     """A lockstep run (three Rust nodes, rclpy collecting /wagon/state) with the forger on the same
     or another domain. Returns (states by stamp, the plant's refused-input counts, clocks the
-    forger heard, the plant's log, the expected rows)."""
+    forger heard, the nodes publishing force commands, the plant's log, the expected rows)."""
     domain = new_domain()
     scenario = short_paper_scenario(duration=1.0)
     expected = simulate_trace(scenario, tmp_path)
@@ -147,7 +147,9 @@ def run_next_to_forger(tmp_path, same_domain):
         collector.wait_for_publishers({ACTUATOR_FORCE_COMMAND: wanted, TRACK_IRREGULARITY: wanted},
                                       DISCOVERY_S, nodes, also=forger.spin)
         spin_until(lambda: False, 2.0)
-        others = collector.node.count_publishers(ACTUATOR_FORCE_COMMAND)
+        # By node name: a node restarted by wait_for_publishers may leave its old participant's
+        # endpoint in the graph until its lease ends, so a count would see three.
+        others = {i.node_name for i in collector.node.get_publishers_info_by_topic(ACTUATOR_FORCE_COMMAND)}
         proc = NodeProcess(WAGON_PLANT, dict(plant, wait_for_subscribers=2), tmp_path, domain)
         nodes.append(proc)
         assert spin_until(lambda: proc.proc.poll() is not None, 180), proc.output()
@@ -181,7 +183,7 @@ def differs(states, expected):
 def test_forged_commands_from_another_domain_have_no_effect(tmp_path):
     states, refused, heard, publishers, log, expected = run_next_to_forger(tmp_path, same_domain=False)
     assert heard == 0, f"the forger on another domain heard {heard} /clock messages"
-    assert publishers == 1, f"{publishers} publishers of /actuator/force_command on the run's domain"
+    assert publishers and "forger" not in publishers, f"/actuator/force_command publishers: {publishers}"
     assert "total" in refused, f"no /diagnostics from the plant: {log}"
     assert refused["total"] == 0, (refused, log)
     bad = differs(states, expected)
@@ -192,7 +194,7 @@ def test_forged_commands_on_the_same_domain_reach_the_plant(tmp_path):
     """The control: with nothing but the domain between them, the forger gets through."""
     states, refused, heard, publishers, log, expected = run_next_to_forger(tmp_path, same_domain=True)
     assert heard > 0
-    assert publishers == 2
+    assert "forger" in publishers, publishers
     bad = differs(states, expected)
     assert bad or refused.get("total", 0) > 0, (refused, log)
     print(f"same domain: {len(bad)} of {len(expected)} steps changed by the forger; plant refused {refused}")
