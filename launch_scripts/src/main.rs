@@ -68,7 +68,7 @@ enum Command {
     Run {
         /// `paper` (built in) or a scenario YAML file.
         scenario: String,
-        /// Where node logs, params files and bags go (default runs/<scenario>-<unix time>).
+        /// Where node logs, params files and bags go (default runs/<scenario>_<YYYY_MM_DD-HH_MM_SS>).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
         /// Do not record bags (the table is computed from the messages as they arrive).
