@@ -242,14 +242,18 @@ fn cmd_simulate(
     let scenario = match AnyScenario::load(name)? {
         AnyScenario::Paper(scenario) => scenario,
         AnyScenario::TwoBogie(scenario) => {
-            if bag.is_some() {
-                return Err(format!(
-                    "scenario {}: --bag writes the paper model's topics; a two_bogie scenario has no bag yet",
-                    scenario.name
-                )
-                .into());
+            simulate_two_bogie(&scenario, json, trace_csv, plot)?;
+            if let Some((dir, compression)) = bag {
+                for run in &scenario.runs {
+                    let written = two_bogie::write_two_bogie_bag(&scenario, run, dir, compression)?;
+                    eprintln!(
+                        "wagon simulate: run `{}` written to {}",
+                        run.name,
+                        written.display()
+                    );
+                }
             }
-            return simulate_two_bogie(&scenario, json, trace_csv, plot);
+            return Ok(());
         }
     };
     let traces = simulate(&scenario)?;

@@ -31,7 +31,7 @@ pub fn write_bag(
     out_dir: &Path,
     compression: Compression,
 ) -> Result<PathBuf, String> {
-    let dir = bag_dir(out_dir, &trace.run);
+    let dir = bag_dir(out_dir, &trace.run.name);
     let mut writer = BagWriter::create(
         &dir,
         WriterOptions {

@@ -375,3 +375,71 @@ fn tune_finds_a_skyhook_gain_better_than_passive_and_its_neighbours() {
         assert!(wb >= best * (1.0 - 1e-6), "×{factor}: {wb} < {best}");
     }
 }
+
+/// `wagon simulate TWO_BOGIE --bag DIR` writes each run as a bag of the coach's topics, one
+/// message per step on each (the force commands only for a controlled run) and `/ride/comfort`
+/// once per whole sim second reached; its centre-floor accelerometer is the in-process run's, sample for
+/// sample, so `wagon comfort` of that topic gives the table's Wb RMS.
+#[test]
+fn the_bag_of_a_two_bogie_run_holds_the_run() {
+    use wagon_msgs::two_bogie::{
+        ACTUATOR_FORCE_COMMANDS, CAR_BODY_ACCELEROMETERS, TWO_BOGIE_TOPICS,
+    };
+    let scenario = quick_random_scenario();
+    let scenario = scenario.to_str().unwrap();
+    let dir = temp_dir("two_bogie_bag");
+    let simulated = json_of(&[
+        "simulate",
+        scenario,
+        "--json",
+        "--bag",
+        dir.to_str().unwrap(),
+    ]);
+    for run in simulated["runs"].as_array().unwrap() {
+        let name = run["name"].as_str().unwrap();
+        let bag_path = dir.join(name).join("bag");
+        let bag = wagon_bag::Bag::open(&bag_path).unwrap();
+        let mut counts = std::collections::BTreeMap::<String, usize>::new();
+        for m in bag.messages() {
+            *counts.entry(m.unwrap().topic.to_string()).or_default() += 1;
+        }
+        let controlled = name != "passive";
+        for t in TWO_BOGIE_TOPICS {
+            // Steps 0 … 19 999 (t = 0 … 19.999 s): `/ride/comfort` at t = 1 … 19 s.
+            let expected = if t.name == "/ride/comfort" {
+                19
+            } else if !controlled && ACTUATOR_FORCE_COMMANDS.iter().any(|c| c.name == t.name) {
+                0
+            } else {
+                20_000
+            };
+            assert_eq!(
+                counts.get(t.name).copied().unwrap_or(0),
+                expected,
+                "{name} {}",
+                t.name
+            );
+        }
+        let comfort = json_of(&[
+            "comfort",
+            bag_path.to_str().unwrap(),
+            "--topic",
+            CAR_BODY_ACCELEROMETERS[1].name,
+            "--json",
+        ]);
+        assert_eq!(comfort["comfort"]["samples"], 20_000, "{name}");
+        let vertical = comfort["comfort"]["axes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|a| a["axis"] == "vertical")
+            .unwrap()
+            .clone();
+        let from_bag = vertical["en_12299_rms_m_s2"].as_f64().unwrap();
+        let table = centre_wb_rms(run);
+        assert!(
+            ((from_bag - table) / table).abs() < 1e-12,
+            "{name}: the bag's centre floor gives Wb {from_bag}, the table {table}"
+        );
+    }
+}

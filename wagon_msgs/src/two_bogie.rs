@@ -134,6 +134,18 @@ pub fn actuator_force_message(stamp: Time, bogie: usize, force: f64) -> WrenchSt
     WrenchStamped::force_z(Header::new(stamp, BOGIE_FRAMES[bogie]), force)
 }
 
+/// `/track/irregularity` of the two-bogie coach: the rail height (m) under each wheelset, by the
+/// names of [`rail_height_names`], frame `track`.
+pub fn rail_heights_message(stamp: Time, heights: [f64; WHEELSET_COUNT]) -> JointState {
+    JointState {
+        header: Header::new(stamp, TRACK_FRAME),
+        name: rail_height_names().iter().map(|s| s.to_string()).collect(),
+        position: heights.to_vec(),
+        velocity: Vec::new(),
+        effort: Vec::new(),
+    }
+}
+
 /// The names of the rail-height joints on `/track/irregularity`: one per wheelset, as the
 /// wheelsets' degrees of freedom are named.
 pub fn rail_height_names() -> [&'static str; WHEELSET_COUNT] {

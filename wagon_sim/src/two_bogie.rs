@@ -145,6 +145,8 @@ pub struct TwoBogieStep {
     pub floor_acceleration: [f64; FLOOR_POINTS],
     /// Accelerometer sample of the front and rear bogie, likewise, m/s².
     pub bogie_acceleration: [f64; BOGIE_COUNT],
+    /// The controller's force commands at t_k (front, rear), N: before the actuator's limit.
+    pub force_commands: [f64; BOGIE_COUNT],
     /// Actuator forces applied from t_k on (front, rear), N.
     pub actuator_forces: [f64; BOGIE_COUNT],
 }
@@ -261,6 +263,7 @@ impl TwoBogieClosedLoop {
             rail_heights,
             floor_acceleration,
             bogie_acceleration,
+            force_commands: commands,
             actuator_forces,
         })
     }

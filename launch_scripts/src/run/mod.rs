@@ -113,9 +113,9 @@ pub struct RunResult {
     pub bag: Option<PathBuf>,
 }
 
-/// The bag directory of a run under `out_dir`.
-pub fn bag_dir(out_dir: &Path, run: &RunConfig) -> PathBuf {
-    out_dir.join(&run.name).join("bag")
+/// The bag directory of the run named `run` under `out_dir` (of either model).
+pub fn bag_dir(out_dir: &Path, run: &str) -> PathBuf {
+    out_dir.join(run).join("bag")
 }
 
 /// What a run's bag says about it (`metadata.yaml` `custom_data`), for `wagon_bag analyze`.
@@ -209,7 +209,7 @@ fn run_one(
         .trace_csv
         .as_ref()
         .map(|d| d.join(format!("{}.csv", run.name)));
-    let bag = options.record.then(|| bag_dir(out_dir, run));
+    let bag = options.record.then(|| bag_dir(out_dir, &run.name));
     let sink = match &bag {
         Some(dir) => Sink::Bag {
             writer: Box::new(

@@ -1,12 +1,14 @@
 //! The two-bogie coach (`model: two_bogie`, issue 14) in the `wagon` command, in process only:
 //! its scenario files ([`TwoBogieScenario`]), their runs and figures per floor position
 //! ([`simulate_two_bogie`], [`table`], [`document`]) and the skyhook gain search
-//! ([`tune_skyhook`]).
+//! ([`tune_skyhook`]), and each run as a bag ([`write_two_bogie_bag`]).
 
+mod bag;
 mod scenario;
 mod simulate;
 mod tune;
 
+pub use bag::write_two_bogie_bag;
 pub use scenario::{
     ModalSkyhookSpec, TwoBogieActuator, TwoBogieControllerSpec, TwoBogieRunConfig, TwoBogieScenario,
 };
