@@ -8,6 +8,7 @@
 pub mod comfort;
 pub mod frf;
 pub mod golden_section;
+pub mod install;
 pub mod run;
 pub mod scenario;
 pub mod simulate;

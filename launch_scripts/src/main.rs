@@ -138,6 +138,10 @@ enum Command {
     /// rail profile with the wheel delays, and on a PSD track the response PSD and its RMS,
     /// Wb, Wk and Sperling figures computed directly (no time simulation).
     Frf(launch_scripts::frf::FrfArgs),
+    /// Install the node executables, `wagon`, `wagon_bag`, the launch file, its params file and
+    /// the scenarios as ament packages under a prefix, for `ros2 run`, `ros2 pkg` and `ros2
+    /// launch`; source PREFIX/setup.sh to use them.
+    Install(launch_scripts::install::InstallArgs),
 }
 
 fn parse_coupling(s: &str) -> std::result::Result<Coupling, String> {
@@ -203,6 +207,9 @@ fn main() -> ExitCode {
         },
         Command::Comfort(args) => launch_scripts::comfort::run(&args).map(|out| print!("{out}")),
         Command::Frf(args) => launch_scripts::frf::run(&args).map(|out| print!("{out}")),
+        Command::Install(args) => launch_scripts::install::run(&args)
+            .map(|out| print!("{out}"))
+            .map_err(Into::into),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -31,7 +31,7 @@ use crate::scenario::{RunConfig, Scenario};
 
 pub use monitor::MONITOR_NODE;
 pub use params_file::params_file;
-pub use process::node_bin_dir;
+pub use process::node_executable;
 
 use monitor::{Monitor, Sink};
 use process::NodeProcess;

@@ -7,16 +7,24 @@ use std::time::{Duration, Instant};
 
 use super::{io, RunError};
 
-/// Where the node executables are: `WAGON_BIN_DIR`, else beside the running `wagon`.
-pub fn node_bin_dir() -> PathBuf {
+/// The node executable `name`: in `WAGON_BIN_DIR` if set; else beside the running `wagon` (a
+/// Cargo target directory); else, for a `wagon` installed by `wagon install` as
+/// `PREFIX/lib/launch_scripts/wagon`, the ament layout's `PREFIX/lib/<name>/<name>`.
+pub fn node_executable(name: &str) -> PathBuf {
     if let Some(dir) = std::env::var_os("WAGON_BIN_DIR") {
-        return PathBuf::from(dir);
+        return PathBuf::from(dir).join(name);
     }
-    std::env::current_exe()
+    let exe_dir = std::env::current_exe()
         .ok()
         .and_then(|p| p.parent().map(Path::to_owned))
-        .unwrap_or_else(|| PathBuf::from("."))
+        .unwrap_or_else(|| PathBuf::from("."));
+    let beside = exe_dir.join(name);
+    match exe_dir.parent().map(|lib| lib.join(name).join(name)) {
+        Some(ament) if !beside.exists() && ament.exists() => ament,
+        _ => beside,
+    }
 }
+
 /// The network namespace (as the pid of a process in it) that `WAGON_NODE_NETNS` assigns to a
 /// node: `WAGON_NODE_NETNS=wagon_plant=1234,track_input=1240` starts each listed node with
 /// `nsenter -t PID -n`, as if on another host. Unlisted nodes run where `wagon run` runs.
@@ -37,7 +45,7 @@ pub(super) struct NodeProcess {
 
 impl NodeProcess {
     pub(super) fn start(name: &'static str, params: &Path, dir: &Path) -> Result<Self, RunError> {
-        let path = node_bin_dir().join(name);
+        let path = node_executable(name);
         let log = dir.join(format!("{name}.log"));
         let mut file =
             fs::File::create(&log).map_err(io(format!("cannot create {}", log.display())))?;
