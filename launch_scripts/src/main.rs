@@ -59,7 +59,7 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         bag: Option<PathBuf>,
         /// Chunk compression of `--bag`: none, zstd or lz4.
-        #[arg(long, value_name = "C", default_value = "none", value_parser = parse_compression)]
+        #[arg(long, value_name = "C", default_value = "none", value_parser = wagon_bag::Compression::from_option_name)]
         bag_compression: wagon_bag::Compression,
     },
     /// Run a scenario as separate node processes over DDS (track_input, wagon_plant,
@@ -538,15 +538,6 @@ fn cmd_modes(name: &str, coupling: Coupling, json: bool) -> Result<()> {
         );
     }
     Ok(())
-}
-
-fn parse_compression(s: &str) -> std::result::Result<wagon_bag::Compression, String> {
-    match s {
-        "none" => Ok(wagon_bag::Compression::None),
-        other => wagon_bag::Compression::from_mcap_name(other)
-            .filter(|c| *c != wagon_bag::Compression::None)
-            .ok_or_else(|| format!("`{other}`: must be none, zstd or lz4")),
-    }
 }
 
 /// `wagon simulate` of a two-bogie scenario: the table per floor position (or JSON), the CSV

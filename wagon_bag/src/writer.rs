@@ -82,6 +82,46 @@ impl Compression {
             _ => None,
         }
     }
+
+    /// The name a command-line option takes (`none`, `zstd`, `lz4`), as rosbag2's
+    /// `--compression-format` names them.
+    pub fn option_name(self) -> &'static str {
+        match self {
+            Compression::None => "none",
+            c => c.mcap_name(),
+        }
+    }
+
+    /// From [`Compression::option_name`] (any case; an empty name is `none`): the value parser of
+    /// the `--compression` options of `wagon_bag record` and `wagon simulate --bag`.
+    pub fn from_option_name(name: &str) -> std::result::Result<Compression, String> {
+        match name.to_ascii_lowercase().as_str() {
+            "none" | "" => Ok(Compression::None),
+            "zstd" => Ok(Compression::Zstd),
+            "lz4" => Ok(Compression::Lz4),
+            _ => Err(format!(
+                "unknown compression `{name}`; expected none, zstd or lz4"
+            )),
+        }
+    }
+}
+
+#[cfg(test)]
+mod compression_tests {
+    use super::Compression;
+
+    #[test]
+    fn option_names_read_back() {
+        assert_eq!(Compression::from_option_name("zstd"), Ok(Compression::Zstd));
+        assert_eq!(Compression::from_option_name("LZ4"), Ok(Compression::Lz4));
+        assert_eq!(Compression::from_option_name("none"), Ok(Compression::None));
+        assert!(Compression::from_option_name("gzip")
+            .unwrap_err()
+            .contains("gzip"));
+        for c in [Compression::None, Compression::Zstd, Compression::Lz4] {
+            assert_eq!(Compression::from_option_name(c.option_name()), Ok(c));
+        }
+    }
 }
 
 /// How a [`BagWriter`] writes.

@@ -35,7 +35,7 @@ pub struct RecordArgs {
     #[arg(long)]
     pub include_hidden_topics: bool,
     /// Chunk compression.
-    #[arg(long, value_name = "none|zstd|lz4", default_value = compression_name(RecordOptions::default().compression), value_parser = parse_compression)]
+    #[arg(long, value_name = "none|zstd|lz4", default_value = RecordOptions::default().compression.option_name(), value_parser = Compression::from_option_name)]
     pub compression: Compression,
     /// Replace the output directory if it exists and is not empty.
     #[arg(long)]
@@ -92,25 +92,6 @@ impl From<RecordArgs> for RecordOptions {
     }
 }
 
-/// The name `--compression` takes for `c` (what [`parse_compression`] reads back).
-fn compression_name(c: Compression) -> &'static str {
-    match c {
-        Compression::None => "none",
-        c => c.mcap_name(),
-    }
-}
-
-fn parse_compression(s: &str) -> Result<Compression, String> {
-    match s.to_ascii_lowercase().as_str() {
-        "none" | "" => Ok(Compression::None),
-        "zstd" => Ok(Compression::Zstd),
-        "lz4" => Ok(Compression::Lz4),
-        _ => Err(format!(
-            "unknown compression `{s}`; expected none, zstd or lz4"
-        )),
-    }
-}
-
 pub fn run(args: RecordArgs, ros_args: &RosArgs) -> crate::Result {
     let s = wagon_bag_transport::record::run(&args.into(), ros_args)?;
     let m = &s.metadata;
@@ -134,17 +115,6 @@ pub fn run(args: RecordArgs, ros_args: &RosArgs) -> crate::Result {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn arguments() {
-        assert_eq!(parse_compression("zstd"), Ok(Compression::Zstd));
-        assert_eq!(parse_compression("LZ4"), Ok(Compression::Lz4));
-        assert_eq!(parse_compression("none"), Ok(Compression::None));
-        assert!(parse_compression("gzip").unwrap_err().contains("gzip"));
-        for c in [Compression::None, Compression::Zstd, Compression::Lz4] {
-            assert_eq!(parse_compression(compression_name(c)), Ok(c));
-        }
-    }
 
     #[test]
     fn the_defaults_are_those_of_the_library() {
