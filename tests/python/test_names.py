@@ -76,7 +76,8 @@ def the_one(name, values: dict):
     assert values, f"no definition of {name} in the Rust sources under {ROOT} (was it renamed?)"
     distinct = {repr(v) for v in values.values()}
     assert len(distinct) == 1, f"{name} differs between crates: " + ", ".join(
-        f"{rel(p)}: {v}" for p, v in values.items())
+        f"{rel(p)}: {v}" for p, v in values.items()
+    )
     return next(iter(values.values()))
 
 
@@ -152,8 +153,9 @@ def paper_yaml():
 def test_topic_names_and_types_are_the_rust_ones():
     specs = {}  # Rust const -> (message type, topic name)
     for path, text in rust_sources().items():
-        for m in re.finditer(r"\bconst\s+(\w+)\s*:\s*TopicSpec\s*<\s*(\w+)\s*>\s*=\s*TopicSpec::new\(\s*\"([^\"]*)\"",
-                             text):
+        for m in re.finditer(
+            r"\bconst\s+(\w+)\s*:\s*TopicSpec\s*<\s*(\w+)\s*>\s*=\s*TopicSpec::new\(\s*\"([^\"]*)\"", text
+        ):
             specs.setdefault(m.group(1), {})[path] = (m.group(2), m.group(3))
     specs = {const: the_one(const, defs) for const, defs in specs.items()}
     ros_types = {}
@@ -188,6 +190,34 @@ def test_body_and_wheel_names_are_the_rust_ones():
     assert set(names.ACCELEROMETERS) == {names.COACH, names.BOGIE}
 
 
+def topic_spec_array(name) -> tuple[str, ...]:
+    """The topics of a ``[TopicSpec<T>; N]`` constant, in order."""
+    values = {path: tuple(re.findall(r'TopicSpec::new\(\s*"([^"]*)"', expr)) for path, expr in definitions(name)}
+    return the_one(name, values)
+
+
+def test_two_bogie_names_are_the_rust_ones():
+    for array in ("CAR_BODY_ACCELEROMETERS", "BOGIE_ACCELEROMETERS", "ACTUATOR_FORCE_COMMANDS", "ACTUATOR_FORCES"):
+        assert getattr(names, array) == topic_spec_array(array), array
+    for array in ("FLOOR_POINT_NAMES", "CAR_BODY_FRAMES", "BOGIE_FRAMES", "FLEXIBLE_DOF_NAMES"):
+        assert getattr(names, array) == string_array(array), array
+    assert names.BENDING_DOF_INDEX == scalar("BENDING_DOF_INDEX", "usize")
+
+    # TWO_BOGIE_TOPICS: `NAME.info()` of a topic constant or `ARRAY[i].info()` of an array, in order.
+    listed = {}
+    for path, expr in definitions("TWO_BOGIE_TOPICS"):
+        topics = []
+        for const, index in re.findall(r"\b(\w+)(?:\s*\[\s*(\d+)\s*\])?\.info\(\)", expr):
+            topics.append(topic_spec_array(const)[int(index)] if index else getattr(names, const))
+        listed[path] = tuple(topics)
+    assert tuple(names.TWO_BOGIE_TOPICS) == the_one("TWO_BOGIE_TOPICS", listed)
+    imu, wrench = names.TOPICS[names.COACH_ACCELEROMETER], names.TOPICS[names.ACTUATOR_FORCE]
+    for topic in names.CAR_BODY_ACCELEROMETERS + names.BOGIE_ACCELEROMETERS:
+        assert names.TWO_BOGIE_TOPICS[topic] == imu
+    for topic in names.ACTUATOR_FORCE_COMMANDS + names.ACTUATOR_FORCES:
+        assert names.TWO_BOGIE_TOPICS[topic] == wrench
+
+
 def test_node_names_are_the_rust_ones():
     modules = {}
     for path, text in rust_sources().items():
@@ -212,8 +242,11 @@ def test_paper_gains_are_the_rust_ones():
             assert g is not None, f"{rel(path)}: PAPER_GAINS = {expr}: cannot read the gains"
             found[path] = g
     assert tuple(names.PAPER_GAINS) == the_one("PAPER_GAINS", found)
-    scenario_gains = [tuple(run["controller"]["gains"][k] for k in ("kp", "ki", "kd"))
-                      for run in paper_yaml()["runs"] if "gains" in run.get("controller", {})]
+    scenario_gains = [
+        tuple(run["controller"]["gains"][k] for k in ("kp", "ki", "kd"))
+        for run in paper_yaml()["runs"]
+        if "gains" in run.get("controller", {})
+    ]
     assert scenario_gains and all(g == tuple(names.PAPER_GAINS) for g in scenario_gains), scenario_gains
 
 
@@ -246,7 +279,7 @@ def python_files():
 
 def test_no_other_python_file_spells_a_topic_or_a_gain():
     module = Path(names.__file__).resolve()
-    facts = set(names.TOPIC_TYPES) | set(names.PAPER_GAINS)
+    facts = set(names.TOPIC_TYPES) | set(names.TWO_BOGIE_TOPICS) | set(names.PAPER_GAINS)
     found = []
     files = 0
     for path in python_files():

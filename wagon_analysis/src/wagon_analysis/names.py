@@ -64,6 +64,53 @@ BODY_NAMES = (COACH, BOGIE, *WHEEL_NAMES)
 # The bodies with an accelerometer, and its topic.
 ACCELEROMETERS = {COACH: COACH_ACCELEROMETER, BOGIE: BOGIE_ACCELEROMETER}
 
+# ---- the two-bogie coach (model: two_bogie; wagon_msgs/src/two_bogie.rs, docs/DESIGN.md section 4)
+
+# The floor accelerometers above the front bogie, at the centre and above the rear bogie
+# (FLOOR_POINT_NAMES order), and their frames.
+FLOOR_POINT_NAMES = ("front", "centre", "rear")
+CAR_BODY_ACCELEROMETERS = (
+    "/car_body/front/accelerometer",
+    "/car_body/centre/accelerometer",
+    "/car_body/rear/accelerometer",
+)
+CAR_BODY_FRAMES = ("car_body_front", "car_body_centre", "car_body_rear")
+# Each bogie's accelerometer, front then rear; the bogies' frames (also the actuators').
+BOGIE_ACCELEROMETERS = ("/bogie_front/accelerometer", "/bogie_rear/accelerometer")
+BOGIE_FRAMES = ("bogie_front", "bogie_rear")
+# One geometry_msgs/WrenchStamped topic per actuator (force.z), front then rear.
+ACTUATOR_FORCE_COMMANDS = ("/actuator/front/force_command", "/actuator/rear/force_command")
+ACTUATOR_FORCES = ("/actuator/front/force", "/actuator/rear/force")
+# Every topic of a two-bogie run (TWO_BOGIE_TOPICS, in its order) -> its ROS type.
+TWO_BOGIE_TOPICS = {
+    CLOCK: TOPICS[CLOCK],
+    TRACK_IRREGULARITY: TOPICS[TRACK_IRREGULARITY],
+    WAGON_STATE: TOPICS[WAGON_STATE],
+    **dict.fromkeys(CAR_BODY_ACCELEROMETERS, TOPICS[COACH_ACCELEROMETER]),
+    **dict.fromkeys(BOGIE_ACCELEROMETERS, TOPICS[BOGIE_ACCELEROMETER]),
+    **dict.fromkeys(ACTUATOR_FORCE_COMMANDS, TOPICS[ACTUATOR_FORCE_COMMAND]),
+    **dict.fromkeys(ACTUATOR_FORCES, TOPICS[ACTUATOR_FORCE]),
+    RIDE_COMFORT: TOPICS[RIDE_COMFORT],
+}
+# /wagon/state's names of the rigid coach (RIGID_DOF_NAMES; pitch in rad), and with the car body's
+# first bending mode (FLEXIBLE_DOF_NAMES); /track/irregularity's are the wheelsets'.
+FLEXIBLE_DOF_NAMES = (
+    "car_body_bounce",
+    "car_body_pitch",
+    "car_body_bending",
+    "bogie_front_bounce",
+    "bogie_front_pitch",
+    "bogie_rear_bounce",
+    "bogie_rear_pitch",
+    "wheelset_1",
+    "wheelset_2",
+    "wheelset_3",
+    "wheelset_4",
+)
+BENDING_DOF_INDEX = 2
+RIGID_DOF_NAMES = FLEXIBLE_DOF_NAMES[:BENDING_DOF_INDEX] + FLEXIBLE_DOF_NAMES[BENDING_DOF_INDEX + 1 :]
+WHEELSET_NAMES = RIGID_DOF_NAMES[-4:]
+
 # ---- default node names (node_names)
 
 TRACK_INPUT = "track_input"
