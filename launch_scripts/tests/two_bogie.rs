@@ -443,3 +443,66 @@ fn the_bag_of_a_two_bogie_run_holds_the_run() {
         );
     }
 }
+
+/// `wagon_bag analyze` of two-bogie bags prints `wagon simulate`'s figures per floor position,
+/// bit for bit (the same series through the same code), and refuses what does not apply to
+/// the model, naming it.
+#[test]
+fn wagon_bag_analyze_of_two_bogie_bags_gives_the_simulated_figures() {
+    let scenario = quick_random_scenario();
+    let scenario = scenario.to_str().unwrap();
+    let dir = temp_dir("two_bogie_analyze");
+    let simulated = json_of(&[
+        "simulate",
+        scenario,
+        "--json",
+        "--bag",
+        dir.to_str().unwrap(),
+    ]);
+    let runs = simulated["runs"].as_array().unwrap();
+    let (first, last) = (&runs[0], runs.last().unwrap());
+    let bag = |run: &Value| {
+        dir.join(run["name"].as_str().unwrap())
+            .join("bag")
+            .to_string_lossy()
+            .into_owned()
+    };
+    let wagon_bag = common::bin_dir().join("wagon_bag");
+    let analyze = |args: &[&str]| {
+        Command::new(&wagon_bag)
+            .arg("analyze")
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let analyzed: Value = serde_json::from_str(&check(
+        analyze(&["--json", &bag(first), "--compare", &bag(last)]),
+        "wagon_bag analyze --json",
+    ))
+    .unwrap();
+    let analyzed_runs = analyzed["runs"].as_array().unwrap();
+    for (from_bag, simulated) in analyzed_runs.iter().zip([first, last]) {
+        assert_eq!(from_bag["name"], simulated["name"]);
+        assert_eq!(
+            from_bag["floor"], simulated["floor"],
+            "{}",
+            simulated["name"]
+        );
+        assert_eq!(from_bag["force_rms"], simulated["force_rms"]);
+    }
+    let name = last["name"].as_str().unwrap();
+    assert_eq!(
+        analyzed["improvement_percent"][name],
+        simulated["improvement_percent"][name]
+    );
+    assert_eq!(analyzed["bags"][0]["steps"], 20_000);
+
+    let table = check(analyze(&[&bag(first), "--compare", &bag(last)]), "analyze");
+    for point in wagon_plant::two_bogie::FLOOR_POINT_NAMES {
+        assert!(table.contains(&format!("floor, {point}")), "{table}");
+    }
+
+    let refused = analyze(&[&bag(first), "--csv", dir.to_str().unwrap()]);
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--csv"));
+}

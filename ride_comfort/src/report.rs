@@ -10,7 +10,9 @@
 //!   [`Improvement`] / [`improvements`] the same percentages as data (for JSON);
 //! - [`FigureTable`]: the renderer of every such table (the two-bogie coach's per floor
 //!   position too), with one improvement column or one per run ([`Comparison`]);
-//! - [`TraceCsv`]: one row per control step, every value printed round-trip exact.
+//! - [`TraceCsv`]: one row per control step, every value printed round-trip exact;
+//! - [`FloorFigures`], [`TwoBogieFigures`], [`floor_table`]: the two-bogie coach's, per floor
+//!   position.
 //!
 //! ```
 //! use ride_comfort::report::{table, BodySignals, RunFigures};
@@ -38,6 +40,11 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
+
+mod floor_figures;
+pub use floor_figures::{
+    figures_json, floor_table, improvements_json, FloorFigures, TwoBogieFigures,
+};
 
 use crate::{
     peak_abs, rms, settling_time_from, sperling_wz, weighted_rms, Axis, ComfortError, ComfortLabel,

@@ -32,6 +32,9 @@ pub const BOGIE_ACCELEROMETERS: [TopicSpec<Imu>; BOGIE_COUNT] = [
 /// Frames of the bogies: their accelerometers and the actuator on each.
 pub const BOGIE_FRAMES: [&str; BOGIE_COUNT] = ["bogie_front", "bogie_rear"];
 
+/// The actuators by the bogie they stand on, as tables, JSON and CSV columns name them.
+pub const ACTUATOR_NAMES: [&str; BOGIE_COUNT] = ["front", "rear"];
+
 /// The force command of each actuator (N, `force.z`, on the car body above the bogie; the
 /// bogie gets the opposite), controller → plant.
 pub const ACTUATOR_FORCE_COMMANDS: [TopicSpec<WrenchStamped>; BOGIE_COUNT] = [

@@ -29,7 +29,8 @@
 //! ```
 
 use pid_controller::{AccelerometerSamples, ControlError, Lqg, Lqr, ModalSkyhook, Skyhook};
-use ride_comfort::{peak_abs, rms, sperling_wz, weighted_rms, ComfortError, Weighting};
+pub use ride_comfort::report::{FloorFigures, TwoBogieFigures};
+use ride_comfort::ComfortError;
 use track_input::{PsdConfig, Track, TrackConfig, TrackError};
 use wagon_plant::two_bogie::{TwoBogieInputs, VehicleParameters, ZohStepper20, BOGIE_COUNT};
 use wagon_plant::StepClock;
@@ -301,44 +302,6 @@ pub struct TwoBogieRecord {
     pub actuator_forces: [Vec<f64>; BOGIE_COUNT],
 }
 
-/// Comfort figures of one floor point, from its accelerometer samples.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct FloorFigures {
-    /// Peak |a|, m/s².
-    pub peak_acceleration: f64,
-    /// RMS of the acceleration, m/s².
-    pub rms: f64,
-    /// RMS of the ISO 2631-1 Wk-weighted acceleration, m/s².
-    pub wk_rms: f64,
-    /// RMS of the EN 12299 Wb-weighted acceleration, m/s².
-    pub wb_rms: f64,
-    /// Sperling's ride index Wz of the acceleration.
-    pub sperling_wz: f64,
-}
-
-impl FloorFigures {
-    /// The figures of `acceleration` (m/s²) sampled at `sample_rate_hz` from rest at t = 0: the
-    /// weighting filters start from rest and run over the whole record.
-    pub fn of(acceleration: &[f64], sample_rate_hz: f64) -> Result<Self, ComfortError> {
-        Ok(Self {
-            peak_acceleration: peak_abs(acceleration),
-            rms: rms(acceleration),
-            wk_rms: weighted_rms(acceleration, sample_rate_hz, Weighting::Wk)?,
-            wb_rms: weighted_rms(acceleration, sample_rate_hz, Weighting::Wb)?,
-            sperling_wz: sperling_wz(acceleration, sample_rate_hz)?,
-        })
-    }
-}
-
-/// The figures of a run.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TwoBogieFigures {
-    /// Front, centre, rear floor.
-    pub floor: [FloorFigures; FLOOR_POINTS],
-    /// RMS actuator force (front, rear), N.
-    pub force_rms: [f64; BOGIE_COUNT],
-}
-
 impl TwoBogieRecord {
     /// An empty record at `sample_rate_hz`, with room for `steps` steps.
     pub fn with_capacity(sample_rate_hz: f64, steps: usize) -> Self {
@@ -377,14 +340,11 @@ impl TwoBogieRecord {
 
     /// The [`FloorFigures`] of each floor point and the RMS actuator forces.
     pub fn figures(&self) -> Result<TwoBogieFigures, ComfortError> {
-        let mut floor = [FloorFigures::default(); FLOOR_POINTS];
-        for (figures, a) in floor.iter_mut().zip(&self.floor_acceleration) {
-            *figures = FloorFigures::of(a, self.sample_rate_hz)?;
-        }
-        Ok(TwoBogieFigures {
-            floor,
-            force_rms: std::array::from_fn(|b| rms(&self.actuator_forces[b])),
-        })
+        TwoBogieFigures::of(
+            self.floor_acceleration.each_ref().map(Vec::as_slice),
+            self.actuator_forces.each_ref().map(Vec::as_slice),
+            self.sample_rate_hz,
+        )
     }
 }
 

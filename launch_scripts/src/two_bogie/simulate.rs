@@ -5,20 +5,16 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
 
-use ride_comfort::report::{
-    improvement_percent, Comparison, FigureTable, TableRow, TableSection, PEAK_ACCELERATION_ROW,
-    RMS_ACCELERATION_ROW, SPERLING_ROW, WB_RMS_ROW, WK_RMS_ROW,
-};
+use ride_comfort::report::{figures_json, floor_table, improvements_json};
 use ride_comfort::ComfortError;
 use serde_json::{json, Map, Value};
 use wagon_plant::two_bogie::FLOOR_POINT_NAMES;
-use wagon_sim::{FloorFigures, TwoBogieFigures, TwoBogieRecord};
+use wagon_sim::{TwoBogieFigures, TwoBogieRecord};
 
 use super::{TwoBogieRunConfig, TwoBogieScenario};
 use crate::scenario::ScenarioError;
 
-/// The actuators, front and rear bogie, as the table and the CSV name them.
-pub const ACTUATOR_NAMES: [&str; 2] = ["front", "rear"];
+pub use wagon_msgs::two_bogie::ACTUATOR_NAMES;
 
 /// The samples of one run.
 #[derive(Debug, Clone)]
@@ -50,84 +46,11 @@ pub fn figures(traces: &[TwoBogieTrace]) -> Result<Vec<TwoBogieFigures>, Comfort
     traces.iter().map(|t| t.record.figures()).collect()
 }
 
-/// A floor position's figures as (row label, value), in table order.
-fn floor_rows(f: &FloorFigures) -> [(&'static str, f64); 5] {
-    [
-        (PEAK_ACCELERATION_ROW, f.peak_acceleration),
-        (RMS_ACCELERATION_ROW, f.rms),
-        (WK_RMS_ROW, f.wk_rms),
-        (WB_RMS_ROW, f.wb_rms),
-        (SPERLING_ROW, f.sperling_wz),
-    ]
-}
-
 /// Runs side by side per floor position (front, centre, rear) and the actuator forces, with the
 /// improvement of every run over the first.
 pub fn table(traces: &[TwoBogieTrace], figures: &[TwoBogieFigures]) -> String {
-    let mut sections: Vec<TableSection> = FLOOR_POINT_NAMES
-        .iter()
-        .enumerate()
-        .map(|(point, name)| {
-            let rows = figures
-                .iter()
-                .map(|f| floor_rows(&f.floor[point]))
-                .collect::<Vec<_>>();
-            TableSection {
-                name: format!("floor, {name}"),
-                rows: (0..5)
-                    .map(|i| TableRow {
-                        label: rows.first().map_or("", |r| r[i].0).to_owned(),
-                        values: rows.iter().map(|r| r[i].1).collect(),
-                    })
-                    .collect(),
-                notes: Vec::new(),
-            }
-        })
-        .collect();
-    sections.push(TableSection {
-        name: "actuators".to_owned(),
-        rows: ACTUATOR_NAMES
-            .iter()
-            .enumerate()
-            .map(|(b, name)| TableRow {
-                label: format!("RMS force, {name} (N)"),
-                values: figures.iter().map(|f| f.force_rms[b]).collect(),
-            })
-            .collect(),
-        notes: Vec::new(),
-    });
-    FigureTable {
-        columns: traces.iter().map(|t| t.run.name.clone()).collect(),
-        sections,
-        comparison: Comparison::EachOverFirst,
-    }
-    .render()
-}
-
-/// The figures of one floor position as a JSON object.
-fn floor_json(f: &FloorFigures) -> Value {
-    json!({
-        "peak_acceleration": f.peak_acceleration,
-        "rms_acceleration": f.rms,
-        "wk_rms": f.wk_rms,
-        "wb_rms": f.wb_rms,
-        "sperling_wz": f.sperling_wz,
-    })
-}
-
-/// Each figure of `other` over `reference` in percent, by the same keys.
-fn improvement_json(reference: &Value, other: &Value) -> Value {
-    let (Some(reference), Some(other)) = (reference.as_object(), other.as_object()) else {
-        return Value::Null;
-    };
-    reference
-        .iter()
-        .filter_map(|(key, r)| {
-            let pct = improvement_percent(r.as_f64()?, other.get(key)?.as_f64()?);
-            Some((key.clone(), json!(pct)))
-        })
-        .collect::<Map<_, _>>()
-        .into()
+    let columns = traces.iter().map(|t| t.run.name.clone()).collect();
+    floor_table(&FLOOR_POINT_NAMES, &ACTUATOR_NAMES, columns, figures)
 }
 
 /// The JSON document of `wagon simulate --json`: the scenario, each run's controller and figures
@@ -137,41 +60,23 @@ pub fn document(
     traces: &[TwoBogieTrace],
     figures: &[TwoBogieFigures],
 ) -> Result<Value, serde_json::Error> {
-    let floors = |f: &TwoBogieFigures| -> Map<String, Value> {
-        FLOOR_POINT_NAMES
-            .iter()
-            .zip(&f.floor)
-            .map(|(name, f)| ((*name).to_owned(), floor_json(f)))
-            .collect()
-    };
     let runs = traces
         .iter()
         .zip(figures)
         .map(|(t, f)| {
-            Ok(json!({
-                "name": t.run.name,
-                "controller": serde_json::to_value(&t.run.controller)?,
-                "force_limit": t.run.actuator.force_limit,
-                "floor": floors(f),
-                "force_rms": ACTUATOR_NAMES.iter().zip(f.force_rms).map(|(n, v)| ((*n).to_owned(), json!(v))).collect::<Map<_, _>>(),
-            }))
+            let mut run = Map::new();
+            run.insert("name".to_owned(), json!(t.run.name));
+            run.insert(
+                "controller".to_owned(),
+                serde_json::to_value(&t.run.controller)?,
+            );
+            run.insert("force_limit".to_owned(), json!(t.run.actuator.force_limit));
+            run.extend(figures_json(&FLOOR_POINT_NAMES, &ACTUATOR_NAMES, f));
+            Ok(Value::Object(run))
         })
         .collect::<Result<Vec<_>, serde_json::Error>>()?;
-    let improvements: Map<String, Value> = match figures.split_first() {
-        Some((reference, others)) => traces[1..]
-            .iter()
-            .zip(others)
-            .map(|(t, f)| {
-                let (reference, other) = (floors(reference), floors(f));
-                let per_floor: Map<String, Value> = reference
-                    .iter()
-                    .map(|(name, r)| (name.clone(), improvement_json(r, &other[name])))
-                    .collect();
-                (t.run.name.clone(), per_floor.into())
-            })
-            .collect(),
-        None => Map::new(),
-    };
+    let columns: Vec<String> = traces.iter().map(|t| t.run.name.clone()).collect();
+    let improvements = improvements_json(&FLOOR_POINT_NAMES, &columns, figures);
     let vehicle: Map<String, Value> = scenario
         .vehicle
         .entries()

@@ -101,24 +101,7 @@ impl BagRun {
                 path,
             });
         }
-        let fallback = path
-            .file_stem()
-            .map(|n| n.to_string_lossy().into_owned())
-            .filter(|n| !n.is_empty())
-            .unwrap_or_else(|| "bag".to_owned());
-        // `runs/x/pid/bag` is `pid`'s bag: name it after the parent when the directory is `bag`.
-        let fallback = if fallback == "bag" {
-            path.canonicalize()
-                .ok()
-                .and_then(|p| {
-                    p.parent()
-                        .and_then(|q| q.file_name())
-                        .map(|n| n.to_string_lossy().into_owned())
-                })
-                .unwrap_or(fallback)
-        } else {
-            fallback
-        };
+        let fallback = run_name_of_path(&path);
         let invalid = |detail: String| AnalyzeError::Invalid {
             path: path.clone(),
             detail,
@@ -186,6 +169,29 @@ impl BagRun {
                 |_, decoded| a.push_decoded(decoded),
             )?;
         a.finish()
+    }
+}
+
+/// The name of a run whose bag has no metadata: the bag's file or directory name, or for
+/// `runs/x/pid/bag` (as `wagon run` lays bags out) its parent's, `pid`.
+pub(crate) fn run_name_of_path(path: &Path) -> String {
+    let fallback = path
+        .file_stem()
+        .map(|n| n.to_string_lossy().into_owned())
+        .filter(|n| !n.is_empty())
+        .unwrap_or_else(|| "bag".to_owned());
+    // `runs/x/pid/bag` is `pid`'s bag: name it after the parent when the directory is `bag`.
+    if fallback == "bag" {
+        path.canonicalize()
+            .ok()
+            .and_then(|p| {
+                p.parent()
+                    .and_then(|q| q.file_name())
+                    .map(|n| n.to_string_lossy().into_owned())
+            })
+            .unwrap_or(fallback)
+    } else {
+        fallback
     }
 }
 

@@ -202,6 +202,9 @@ pub fn analyze_bags(args: &AnalyzeOptions) -> Result<(Vec<AnalyzedRun>, Vec<Path
 /// Writes the report of `args` (table or JSON) to `out`; notes on what the bags lacked go to
 /// stderr.
 pub fn analyze_to(args: &AnalyzeOptions, out: &mut dyn Write) -> Result<()> {
+    if let Some(runs) = two_bogie_runs(args)? {
+        return analyze_two_bogie(args, &runs, out);
+    }
     let (runs, written) = analyze_bags(args)?;
     for r in &runs {
         for n in r.data.notes() {
@@ -266,6 +269,32 @@ pub fn analyze_to(args: &AnalyzeOptions, out: &mut dyn Write) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The two-bogie runs of `args`' bags when the first is a two-bogie coach's (and then the one to
+/// compare must be one too), else `None`.
+fn two_bogie_runs(args: &AnalyzeOptions) -> Result<Option<Vec<TwoBogieBagRun>>> {
+    let first = Bag::open(&args.bag)?;
+    if !is_two_bogie(&first) {
+        return Ok(None);
+    }
+    let mut runs = vec![read_two_bogie(
+        &args.bag,
+        &first,
+        &run_name_of_path(&args.bag),
+    )?];
+    if let Some(other) = &args.compare {
+        let bag = Bag::open(other)?;
+        if !is_two_bogie(&bag) {
+            return Err(AnalyzeError::Usage(format!(
+                "{} is a two-bogie bag and {} is not: --compare needs two bags of one model",
+                args.bag.display(),
+                other.display()
+            )));
+        }
+        runs.push(read_two_bogie(other, &bag, &run_name_of_path(other))?);
+    }
+    Ok(Some(runs))
 }
 
 /// `wagon_bag analyze`: prints the report of `args` on stdout.

@@ -59,6 +59,7 @@ mod command;
 mod imu;
 mod run_info;
 mod signal;
+mod two_bogie;
 
 pub use assemble::*;
 pub use bag_run::*;
@@ -66,6 +67,7 @@ pub use command::*;
 pub use imu::imu_record;
 pub use run_info::*;
 pub use signal::*;
+pub use two_bogie::*;
 
 /// Why a bag could not be analysed. Each names the bag and what is wrong.
 #[derive(Debug, thiserror::Error)]
