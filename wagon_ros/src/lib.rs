@@ -10,6 +10,7 @@
 //! * [`ros_args`] and [`params`]: the standard `--ros-args` command line and rcl params files.
 //! * [`node`] and [`param_server`]: a node with declared, validated parameters served to
 //!   `ros2 param list/get/set/describe` and remapped topics.
+//! * [`ros_log`]: rcl's console format and `/rosout` for the node executables' logs.
 //! * [`clock`]: following `/clock` for `use_sim_time`.
 //! * [`raw`]: untyped, serialized publishers and subscriptions for the bag recorder and player.
 //!
@@ -47,6 +48,7 @@ pub mod params;
 pub mod qos;
 pub mod raw;
 pub mod ros_args;
+pub mod ros_log;
 pub mod shutdown;
 pub mod testing;
 pub mod usage;
@@ -59,7 +61,7 @@ pub use params::{ParamValue, ParamsFile};
 /// The ros2-client this crate is built on (DDS backend, `kilted`), for its `Node`,
 /// `Publisher`, `Subscription`, `Spinner`, ...
 pub use ros2_client;
-pub use ros_args::{RosArgs, RosArgsError};
+pub use ros_args::{LogLevelRule, RosArgs, RosArgsError};
 
 /// Errors of this crate; each message names what is wrong.
 #[derive(Debug, thiserror::Error)]

@@ -13,6 +13,7 @@ use std::pin::Pin;
 use std::process::ExitCode;
 use std::sync::Arc;
 
+use ros2_client::log::Log;
 use ros2_client::{Context, Name, Node, NodeName, NodeOptions, Publisher, Subscription};
 use wagon_msgs::faults::Faults;
 use wagon_msgs::msg::DiagnosticArray;
@@ -112,11 +113,13 @@ pub fn check_start(
     resolve_params(decls, args, &node_name.fully_qualified_name()).map(|(values, _)| values)
 }
 
-/// The [`NodeOptions`] of a wagon node: rosout on, ros2-client's parameter services off
-/// ([`ParamServer`] serves them, without ros2-client's spinner; see [`crate::param_server`]).
+/// The [`NodeOptions`] of a wagon node: ros2-client's parameter services off ([`ParamServer`]
+/// serves them, without ros2-client's spinner; see [`crate::param_server`]) and its `/rosout`
+/// writer off: it has history depth 1 where rcl keeps 1000, so [`WagonNode::new`] makes its own
+/// ([`crate::qos::rosout_qos`]).
 pub fn node_options() -> NodeOptions {
     NodeOptions::new()
-        .enable_rosout(true)
+        .enable_rosout(false)
         .start_parameter_services(false)
         .allow_undeclared_parameters(false)
 }
@@ -137,11 +140,16 @@ pub struct WagonNode {
     args: RosArgs,
     name: String,
     namespace: String,
+    /// The node's `/rosout` writer (none with `--disable-rosout-logs`); the process's logger
+    /// publishes through it while the node lives ([`crate::ros_log::attach`]).
+    rosout: Option<Arc<Publisher<Log>>>,
 }
 
 impl WagonNode {
     /// Creates the node `default_name` (renamed/namespaced by `__node:=`/`__ns:=`) with the
-    /// declared parameters and their overrides. Warnings about unused overrides are logged.
+    /// declared parameters and their overrides, and its `/rosout` publisher, which the
+    /// process's [`crate::ros_log`] logger (if installed) then publishes the node's lines on.
+    /// Warnings about unused overrides are logged.
     pub fn new(
         context: &Context,
         args: &RosArgs,
@@ -161,6 +169,16 @@ impl WagonNode {
             .new_node(node_name, node_options())
             .map_err(|e| Error::Dds(format!("node {fqn}: {e}")))?;
         let params = ParamServer::new(&mut node, decls, values)?;
+        let rosout = if args.rosout_logs {
+            let writer = node
+                .create_publisher(&context.get_rosout_topic(), Some(crate::qos::rosout_qos()))
+                .map_err(|e| Error::Dds(format!("node {fqn}: /rosout publisher: {e}")))?;
+            let writer = Arc::new(writer);
+            crate::ros_log::attach(&crate::ros_log::logger_name(&namespace, &name), &writer);
+            Some(writer)
+        } else {
+            None
+        };
         Ok(WagonNode {
             node,
             context: context.clone(),
@@ -169,12 +187,18 @@ impl WagonNode {
             args: args.clone(),
             name,
             namespace,
+            rosout,
         })
     }
 
     /// `/namespace/name`.
     pub fn fully_qualified_name(&self) -> String {
         self.node.fully_qualified_name()
+    }
+
+    /// The node's `/rosout` publisher (`None` with `--disable-rosout-logs`).
+    pub fn rosout(&self) -> Option<&Publisher<Log>> {
+        self.rosout.as_deref()
     }
 
     /// A topic name after expansion and remapping.
@@ -329,17 +353,14 @@ fn announce(
     })
 }
 
-/// Default `RUST_LOG` of the node executables. RustDDS logs every discovery event at info
-/// level: only its warnings by default.
-pub const LOG_FILTER: &str = "info,rustdds=warn";
-
-/// The `main` of a node executable: logs to stderr with `RUST_LOG` (default [`LOG_FILTER`]),
-/// runs `run`, and maps its error to exit code 1 with `executable: error` on stderr.
+/// The `main` of a node executable (`executable` is also its node's default name): logs as a
+/// ROS 2 node ([`crate::ros_log`]), runs `run`, and maps its error to exit code 1 with
+/// `executable: error` on stderr.
 pub fn main<E: std::fmt::Display>(
     executable: &str,
     run: impl FnOnce() -> Result<(), E>,
 ) -> ExitCode {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(LOG_FILTER)).init();
+    crate::ros_log::install(executable);
     exit_code(executable, run())
 }
 

@@ -34,6 +34,23 @@ pub fn clock_follow_qos() -> QosProfile {
         .history(History::KeepLast { depth: 1 })
 }
 
+/// History depth and lifespan of `/rosout`, as rcl's `rcl_qos_profile_rosout_default`.
+pub const ROSOUT_DEPTH: usize = 1000;
+pub const ROSOUT_LIFESPAN: Duration = Duration::from_secs(10);
+
+/// The QoS rcl publishes `/rosout` with (reliable, transient local, keep last
+/// [`ROSOUT_DEPTH`], lifespan [`ROSOUT_LIFESPAN`]), except that a full writer fails at once
+/// instead of waiting: a log call must not block the node.
+pub fn rosout_qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Fail)
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast {
+            depth: ROSOUT_DEPTH,
+        })
+        .lifespan(Some(ROSOUT_LIFESPAN))
+}
+
 /// The DDS QoS of a wagon topic: [`reliable_qos`] with the topic's depth.
 pub trait TopicQos {
     fn qos(&self) -> QosProfile;

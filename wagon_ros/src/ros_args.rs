@@ -1,16 +1,18 @@
 //! The standard ROS 2 command line: `--ros-args ... [--]`.
 //!
 //! Understood inside `--ros-args`: `-p`/`--param name:=value`, `--params-file FILE`,
-//! `-r`/`--remap [node:]from:=to` (including `__node:=`/`__name:=` and `__ns:=`), and, accepted
-//! so that `ros2 run` / `ros2 launch` command lines work, the logging and enclave options
-//! (`--log-level`, `--log-config-file`, `--log-file-name`, `-e`/`--enclave`,
-//! `--enable-`/`--disable-` `rosout-logs`, `stdout-logs`, `external-lib-logs`), which are
-//! recorded but have no effect. Anything else inside `--ros-args` is an error, as in rclcpp.
+//! `-r`/`--remap [node:]from:=to` (including `__node:=`/`__name:=` and `__ns:=`), the logging
+//! options [`crate::ros_log`] applies (`--log-level [name:=]LEVEL`, `--enable-`/`--disable-`
+//! `rosout-logs` and `stdout-logs`), and, accepted so that `ros2 run` / `ros2 launch` command
+//! lines work, options recorded but without effect (`--log-config-file`, `--log-file-name`,
+//! `-e`/`--enclave`, `--enable-`/`--disable-external-lib-logs`). Anything else inside
+//! `--ros-args` is an error, as in rclcpp.
 //! Arguments outside `--ros-args` sections are the program's own ([`RosArgs::user_args`]).
 
 use std::path::PathBuf;
 
 use crate::params::{parse_param_value, ParamValue, ParamsFile};
+use crate::ros_log::Severity;
 
 /// A `--ros-args` error; the message names the argument (and file) at fault.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -35,6 +37,14 @@ pub struct Remap {
     pub to: String,
 }
 
+/// A `--log-level [name:=]LEVEL` rule.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LogLevelRule {
+    /// The logger it is for (a node's logger name, or a library's target prefix); `None`: all.
+    pub logger: Option<String>,
+    pub severity: Severity,
+}
+
 /// One parameter override for a node, with where it came from (for messages).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParamOverride {
@@ -48,7 +58,7 @@ pub struct ParamOverride {
 }
 
 /// The parsed command line.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RosArgs {
     /// The program's own arguments, `argv[0]` first, without any `--ros-args` section.
     pub user_args: Vec<String>,
@@ -60,10 +70,30 @@ pub struct RosArgs {
     pub node_name_rules: Vec<(Option<String>, String)>,
     /// `__ns:=` rules: `(node it applies to, namespace)`.
     pub namespace_rules: Vec<(Option<String>, String)>,
-    /// `--log-level` values (accepted, not applied).
-    pub log_levels: Vec<String>,
+    /// `--log-level` rules, in order (a later rule for the same logger wins).
+    pub log_levels: Vec<LogLevelRule>,
+    /// Whether the node's lines go to `/rosout` (`--disable-rosout-logs`: no).
+    pub rosout_logs: bool,
+    /// Whether log lines go to the console (`--disable-stdout-logs`: no).
+    pub stdout_logs: bool,
     /// Other accepted options (logging, enclave), as given.
     pub ignored: Vec<String>,
+}
+
+impl Default for RosArgs {
+    fn default() -> RosArgs {
+        RosArgs {
+            user_args: Vec::new(),
+            params: Vec::new(),
+            remaps: Vec::new(),
+            node_name_rules: Vec::new(),
+            namespace_rules: Vec::new(),
+            log_levels: Vec::new(),
+            rosout_logs: true,
+            stdout_logs: true,
+            ignored: Vec::new(),
+        }
+    }
 }
 
 fn err<T>(msg: String) -> Result<T, RosArgsError> {
@@ -100,6 +130,35 @@ fn valid_topic_name(s: &str) -> bool {
 
 fn valid_namespace(s: &str) -> bool {
     s == "/" || (s.starts_with('/') && s[1..].split('/').all(valid_name_token))
+}
+
+/// Parses `--log-level`'s value: `LEVEL` or `name:=LEVEL` (LEVEL in any case, as rcl).
+fn parse_log_level(rule: &str) -> Result<LogLevelRule, RosArgsError> {
+    let (logger, level) = match rule.split_once(":=") {
+        Some((name, level)) => (Some(name.trim()), level),
+        None => (None, rule),
+    };
+    if let Some(name) = logger {
+        let ok = !name.is_empty()
+            && name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | ':'));
+        if !ok {
+            return err(format!(
+                "--ros-args: --log-level {rule:?}: {name:?} is not a logger name"
+            ));
+        }
+    }
+    let severity = Severity::parse(level.trim()).ok_or_else(|| {
+        RosArgsError(format!(
+            "--ros-args: --log-level {rule:?}: {level:?} is not a severity (one of {})",
+            Severity::NAMES.join(", ")
+        ))
+    })?;
+    Ok(LogLevelRule {
+        logger: logger.map(str::to_string),
+        severity,
+    })
 }
 
 impl RosArgs {
@@ -148,19 +207,20 @@ impl RosArgs {
                     out.push_remap(&arg, &rule)?;
                 }
                 "--log-level" => {
-                    let level = value_of(&arg)?;
-                    out.log_levels.push(level);
+                    let rule = value_of(&arg)?;
+                    out.log_levels.push(parse_log_level(&rule)?);
                 }
                 "--log-config-file" | "--log-file-name" | "-e" | "--enclave" => {
                     let v = value_of(&arg)?;
                     out.ignored.push(format!("{arg} {v}"));
                 }
-                "--enable-rosout-logs"
-                | "--disable-rosout-logs"
-                | "--enable-stdout-logs"
-                | "--disable-stdout-logs"
-                | "--enable-external-lib-logs"
-                | "--disable-external-lib-logs" => out.ignored.push(arg),
+                "--enable-rosout-logs" => out.rosout_logs = true,
+                "--disable-rosout-logs" => out.rosout_logs = false,
+                "--enable-stdout-logs" => out.stdout_logs = true,
+                "--disable-stdout-logs" => out.stdout_logs = false,
+                "--enable-external-lib-logs" | "--disable-external-lib-logs" => {
+                    out.ignored.push(arg)
+                }
                 other => {
                     return err(format!(
                         "--ros-args: unknown ROS argument {other:?} (known: -p/--param, \
@@ -365,7 +425,14 @@ mod tests {
         assert_eq!(a.user_args, args("prog --mode x --more user"));
         assert_eq!(a.node_name("wagon_plant"), "plant2");
         assert_eq!(a.namespace("wagon_plant", "/"), "/sim");
-        assert_eq!(a.log_levels, vec!["debug"]);
+        assert_eq!(
+            a.log_levels,
+            vec![LogLevelRule {
+                logger: None,
+                severity: Severity::Debug
+            }]
+        );
+        assert!(a.rosout_logs && a.stdout_logs);
         let o = a.param_overrides("/sim/plant2");
         let got: Vec<(&str, &ParamValue)> = o.iter().map(|p| (p.name.as_str(), &p.value)).collect();
         assert_eq!(
@@ -453,6 +520,40 @@ mod tests {
         );
         assert!(o[1].source.contains("p.yaml"));
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn log_levels_and_switches() {
+        let a = RosArgs::parse(args(
+            "p --ros-args --log-level WARN --log-level wagon_plant:=Debug \
+             --log-level rustdds::discovery:=info --disable-rosout-logs --disable-stdout-logs",
+        ))
+        .unwrap();
+        let got: Vec<(Option<&str>, Severity)> = a
+            .log_levels
+            .iter()
+            .map(|r| (r.logger.as_deref(), r.severity))
+            .collect();
+        assert_eq!(
+            got,
+            vec![
+                (None, Severity::Warn),
+                (Some("wagon_plant"), Severity::Debug),
+                (Some("rustdds::discovery"), Severity::Info),
+            ]
+        );
+        assert!(!a.rosout_logs && !a.stdout_logs);
+        let e = RosArgs::parse(args("p --ros-args --log-level verbose")).unwrap_err();
+        assert!(
+            e.0.contains("\"verbose\"") && e.0.contains("debug, info, warn, error, fatal"),
+            "{e}"
+        );
+        let e = RosArgs::parse(args("p --ros-args --log-level wagon_plant:=loud")).unwrap_err();
+        assert!(e.0.contains("wagon_plant:=loud") && e.0.contains("\"loud\""), "{e}");
+        let e = RosArgs::parse(args("p --ros-args --log-level a/b:=info")).unwrap_err();
+        assert!(e.0.contains("\"a/b\" is not a logger name"), "{e}");
+        let e = RosArgs::parse(args("p --ros-args --log-level")).unwrap_err();
+        assert!(e.0.contains("--log-level needs a value"), "{e}");
     }
 
     #[test]
