@@ -101,7 +101,7 @@ run_loop() {
         exit 1
     }
     local finished rt
-    finished=$(grep -h "finished .* steps/s" "$dir/wagon_plant.log" | sed 's/^.*\] //')
+    finished=$(grep -h "finished .* steps/s" "$dir/wagon_plant.log" | sed 's/^[^]]*] [^]]*] [^]]*]: //')
     rt=$(grep -h "lockstep round trip" "$dir/wagon_plant.log" | sed 's/^.*µs: //')
     echo "  $1: $finished; round trip µs: $rt"
     if [ "$3" = 0 ]; then # timed runs: keys
