@@ -549,7 +549,10 @@ mod tests {
             "{e}"
         );
         let e = RosArgs::parse(args("p --ros-args --log-level wagon_plant:=loud")).unwrap_err();
-        assert!(e.0.contains("wagon_plant:=loud") && e.0.contains("\"loud\""), "{e}");
+        assert!(
+            e.0.contains("wagon_plant:=loud") && e.0.contains("\"loud\""),
+            "{e}"
+        );
         let e = RosArgs::parse(args("p --ros-args --log-level a/b:=info")).unwrap_err();
         assert!(e.0.contains("\"a/b\" is not a logger name"), "{e}");
         let e = RosArgs::parse(args("p --ros-args --log-level")).unwrap_err();

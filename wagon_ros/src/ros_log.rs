@@ -186,13 +186,9 @@ impl LogFilter {
     pub fn enabled(&self, metadata: &Metadata) -> bool {
         let target = metadata.target();
         let own = is_node_code(target);
-        let rule = self.named(target, own).or_else(|| {
-            if own {
-                self.global()
-            } else {
-                None
-            }
-        });
+        let rule = self
+            .named(target, own)
+            .or_else(|| if own { self.global() } else { None });
         if let Some(severity) = rule {
             return metadata.level() <= severity.level_filter();
         }
@@ -202,7 +198,8 @@ impl LogFilter {
         let least = if own {
             NODE_LEVEL
         } else {
-            self.global().map_or(LIBRARY_LEVEL, |g| g.max(LIBRARY_LEVEL))
+            self.global()
+                .map_or(LIBRARY_LEVEL, |g| g.max(LIBRARY_LEVEL))
         };
         metadata.level() <= least.level_filter()
     }
@@ -375,7 +372,10 @@ impl log::Log for RosLogger {
             .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX));
         let own = is_node_code(record.target());
         let (name, rosout) = match self.node.read() {
-            Ok(n) => (Cow::Owned(n.0.clone()), own.then(|| n.1.upgrade()).flatten()),
+            Ok(n) => (
+                Cow::Owned(n.0.clone()),
+                own.then(|| n.1.upgrade()).flatten(),
+            ),
             Err(_) => (Cow::Borrowed("?"), None),
         };
         let message = record.args().to_string();
