@@ -10,7 +10,9 @@ use pid_controller::{
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 use track_input::{TrackConfig, TrackError};
-use wagon_plant::{Actuator, Coupling, Plant, PlantError, StateSpace, StepClock, WagonParameters};
+use wagon_plant::{
+    Actuator, Coupling, Divergence, Plant, PlantError, StateSpace, StepClock, WagonParameters,
+};
 use wagon_sim::{ClosedLoop, LoopError, LoopOptions};
 
 use crate::two_bogie::TwoBogieScenario;
@@ -73,14 +75,11 @@ pub enum ScenarioError {
         run: String,
         source: PlantError,
     },
-    #[error("scenario {origin}, run `{run}`: the closed loop is unstable: |{body} displacement| reached {displacement:.3e} m at t = {time} s (limit {limit} m); check the gains against `wagon tune --coupling {coupling}`")]
+    #[error("scenario {origin}, run `{run}`: the closed loop is unstable: {divergence}; check the gains against `wagon tune --coupling {coupling}`")]
     Diverged {
         origin: String,
         run: String,
-        body: &'static str,
-        displacement: f64,
-        time: f64,
-        limit: f64,
+        divergence: Divergence,
         coupling: &'static str,
     },
     #[error("scenario {origin}, run `{run}`: {source}")]
@@ -393,7 +392,7 @@ impl Scenario {
 
     /// The in-process closed loop of a run ([`wagon_sim::ClosedLoop`]), at step 0: the run's
     /// plant at rest and controller (none for a passive run), the scenario's track, `duration` s
-    /// on the scenario's clock, checked against [`wagon_sim::DIVERGENCE_LIMIT`].
+    /// on the scenario's clock, checked by the default [`wagon_plant::DivergenceGuard`].
     pub fn closed_loop(&self, run: &RunConfig) -> Result<ClosedLoop, ScenarioError> {
         let plant_error = |source| ScenarioError::Plant {
             origin: self.origin.clone(),
@@ -432,18 +431,10 @@ impl Scenario {
         let origin = self.origin.clone();
         let run_name = run.name.clone();
         match error {
-            LoopError::Diverged {
-                body,
-                displacement,
-                time,
-                limit,
-            } => ScenarioError::Diverged {
+            LoopError::Diverged(divergence) => ScenarioError::Diverged {
                 origin,
                 run: run_name,
-                body,
-                displacement,
-                time,
-                limit,
+                divergence,
                 coupling: run.coupling.name(),
             },
             LoopError::Control(source) => ScenarioError::Control {

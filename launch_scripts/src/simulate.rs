@@ -18,8 +18,6 @@ use wagon_plant::{StepClock, BODY_NAMES};
 
 /// What every node publishes for one control step ([`wagon_sim::Step`]).
 pub use wagon_sim::Step as Sample;
-/// A displacement beyond this (m) means the loop has gone unstable: no suspension travels that far.
-pub use wagon_sim::DIVERGENCE_LIMIT;
 
 use crate::scenario::{RunConfig, Scenario, ScenarioError};
 

@@ -38,6 +38,13 @@ pub enum PlantError {
     /// A fixed-size stepper was asked to hold a model with a different number of states.
     #[error("a {expected}-state stepper cannot hold a {actual}-state model (`bending_frequency_hz` > 0 adds 2 states)")]
     StateCount { expected: usize, actual: usize },
+    /// A divergence guard's bound is not positive.
+    #[error("divergence bound `{name}` {reason}, got {value}")]
+    InvalidDivergenceBound {
+        name: &'static str,
+        reason: &'static str,
+        value: f64,
+    },
     /// An input to the plant is not finite.
     #[error("plant input `{name}` must be finite, got {value}")]
     NonFiniteInput { name: &'static str, value: f64 },

@@ -12,6 +12,10 @@
 //! [`FrequencyResponse`] gives either model's transfer functions from the rails and actuators to
 //! the accelerations, and to one rail profile passed over with the wheels' delays.
 //!
+//! [`DivergenceGuard`] is the one check, shared by the node and the in-process loops, that a run
+//! has left what any vehicle does (an unstable loop): bounds on every body's displacement and
+//! acceleration, and NaN/inf in any state.
+//!
 //! [`two_bogie`] is the larger model of issue 14: a car body (bounce, pitch and optionally its first
 //! bending mode) on two bogies (bounce, pitch) and four wheelsets, 20 or 22 states, with the
 //! Manchester benchmark coach (Iwnicki 1998) and the paper's Table 6.1 bodies as presets; see its
@@ -19,6 +23,7 @@
 
 mod actuator;
 mod clock;
+mod divergence_guard;
 mod error;
 mod frequency_response;
 mod modal;
@@ -29,6 +34,10 @@ pub mod two_bogie;
 
 pub use actuator::Actuator;
 pub use clock::{seconds, StepClock};
+pub use divergence_guard::{
+    BodyState, Divergence, DivergenceGuard, OnDivergence, Quantity,
+    DEFAULT_ACCELERATION_BOUND_M_S2, DEFAULT_DISPLACEMENT_BOUND_M, STANDARD_GRAVITY,
+};
 pub use error::PlantError;
 pub use frequency_response::{log_frequency_grid, FrequencyResponse, C64};
 pub use modal::{ModalAnalysis, Mode};

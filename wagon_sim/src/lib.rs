@@ -60,10 +60,9 @@ pub use two_bogie::{
 
 use pid_controller::{ControlError, SuspensionController};
 use track_input::Track;
-use wagon_plant::{BodyMotion, Plant, PlantError, PlantInputs, StepClock, BODY_NAMES, COACH};
-
-/// A displacement beyond this (m) means the loop has gone unstable: no suspension travels that far.
-pub const DIVERGENCE_LIMIT: f64 = 100.0;
+use wagon_plant::{
+    BodyMotion, Divergence, DivergenceGuard, Plant, PlantError, PlantInputs, StepClock, COACH,
+};
 
 /// What every node publishes for one control step: what the loop observes at t_k.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -88,26 +87,26 @@ pub struct LoopOptions {
     /// The last control step: the loop gives steps 0 to `steps`, and advances the plant after
     /// every one of them but the last.
     pub steps: u64,
-    /// Stop with [`LoopError::Diverged`] when a body's displacement is NaN or beyond this (m);
-    /// `None` checks nothing.
-    pub divergence_limit: Option<f64>,
+    /// Stop with [`LoopError::Diverged`] when the guard trips at the start of a step; `None`
+    /// checks nothing.
+    pub divergence_guard: Option<DivergenceGuard>,
 }
 
 impl LoopOptions {
     /// `duration` s of sim time on `clock` (steps 0 to `clock.steps_for(duration)`), checked
-    /// against [`DIVERGENCE_LIMIT`].
+    /// by the default [`DivergenceGuard`] (the plant node's defaults).
     pub fn new(clock: StepClock, duration: f64) -> Self {
         Self {
             clock,
             steps: clock.steps_for(duration),
-            divergence_limit: Some(DIVERGENCE_LIMIT),
+            divergence_guard: Some(DivergenceGuard::default()),
         }
     }
 
     /// The same options without the divergence check.
     pub fn unchecked(self) -> Self {
         Self {
-            divergence_limit: None,
+            divergence_guard: None,
             ..self
         }
     }
@@ -116,17 +115,9 @@ impl LoopOptions {
 /// Why the loop stopped before its last step.
 #[derive(Debug, Clone, PartialEq)]
 pub enum LoopError {
-    /// A body's displacement went NaN or beyond the limit at the start of a step.
-    Diverged {
-        /// The body ([`BODY_NAMES`]).
-        body: &'static str,
-        /// Its displacement, m.
-        displacement: f64,
-        /// Sim time of the step, s.
-        time: f64,
-        /// The limit it went beyond, m.
-        limit: f64,
-    },
+    /// The divergence guard tripped at the start of a step: which body, quantity, value,
+    /// bound, step and time.
+    Diverged(Divergence),
     /// The controller refused its inputs.
     Control(ControlError),
     /// The plant refused its inputs.
@@ -136,16 +127,7 @@ pub enum LoopError {
 impl std::fmt::Display for LoopError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Self::Diverged {
-                body,
-                displacement,
-                time,
-                limit,
-            } => write!(
-                f,
-                "the closed loop diverged: {body} displacement {displacement} m at t = {time} s \
-                 (limit ±{limit} m)"
-            ),
+            Self::Diverged(d) => write!(f, "the closed loop diverged: {d}"),
             Self::Control(e) => e.fmt(f),
             Self::Plant(e) => e.fmt(f),
         }
@@ -260,20 +242,10 @@ impl ClosedLoop {
         let clock = self.options.clock;
         let time = clock.time(k);
         let motion = self.plant.motion();
-        if let Some(limit) = self.options.divergence_limit {
-            if let Some((body, &x)) = motion
-                .displacement
-                .iter()
-                .enumerate()
-                .find(|(_, x)| x.is_nan() || x.abs() > limit)
-            {
-                return Err(LoopError::Diverged {
-                    body: BODY_NAMES[body],
-                    displacement: x,
-                    time,
-                    limit,
-                });
-            }
+        if let Some(guard) = &self.options.divergence_guard {
+            guard
+                .check_motion(&motion, k, time)
+                .map_err(LoopError::Diverged)?;
         }
         let rail_heights = self.track.rail_heights(time);
         let force_command = match self.controller.as_mut() {
@@ -331,7 +303,7 @@ impl Iterator for ClosedLoop {
 
 #[cfg(test)]
 mod tests {
-    use pid_controller::SuspensionControllerConfig;
+    use pid_controller::{PidConfig, SuspensionControllerConfig, PAPER_GAINS};
     use track_input::TrackConfig;
     use wagon_plant::{Actuator, Coupling, StateSpace, WagonParameters};
 
@@ -379,18 +351,86 @@ mod tests {
 
     #[test]
     fn divergence_stops_the_loop() {
+        // A bound of 1 mm: the first step (t = 0.05 s) of 1 m under the wheels lifts them past it.
         let mut closed_loop = paper_loop(|clock| LoopOptions {
-            divergence_limit: Some(-1.0),
+            divergence_guard: Some(DivergenceGuard::new(1e-3, f64::INFINITY).unwrap()),
             ..LoopOptions::new(clock, 1.0)
         });
-        match closed_loop.step() {
-            Some(Err(LoopError::Diverged { body, time, .. })) => {
-                assert_eq!(body, "coach");
-                assert_eq!(time, 0.0);
+        let err = closed_loop.collect_steps().unwrap_err();
+        match &err {
+            LoopError::Diverged(d) => {
+                assert!(d.value.abs() > 1e-3 && d.step > 0, "{d}");
+                assert_eq!(d.time, closed_loop.clock().time(d.step));
             }
             other => panic!("{other:?}"),
         }
+        let text = err.to_string();
+        assert!(
+            text.starts_with("the closed loop diverged: ") && text.contains(" displacement "),
+            "{text}"
+        );
         assert!(closed_loop.is_done());
         assert!(closed_loop.step().is_none());
+    }
+
+    /// The paper's 1 m steps with the paper's gains: the bodies stay well inside the default
+    /// bounds over all 20 s (the wheels peak at 2337 g, the step itself: see the guard).
+    #[test]
+    fn the_paper_run_never_trips_the_default_guard() {
+        let mut closed_loop = paper_loop(|clock| LoopOptions::new(clock, 20.0));
+        let mut peak = [0.0f64; 2];
+        closed_loop
+            .run(|s| {
+                for i in 0..wagon_plant::BODY_COUNT {
+                    peak[0] = peak[0].max(s.motion.displacement[i].abs());
+                    peak[1] = peak[1].max(s.motion.acceleration[i].abs());
+                }
+            })
+            .unwrap();
+        let guard = DivergenceGuard::default();
+        assert!(peak[0] < guard.displacement_bound() / 5.0, "{peak:?}");
+        assert!(peak[1] < guard.acceleration_bound() / 4.0, "{peak:?}");
+        eprintln!(
+            "peak |x| {} m, peak |a| {} m/s² over every body",
+            peak[0], peak[1]
+        );
+    }
+
+    /// The paper's gains on the physical coupling destabilise the loop (docs/DESIGN.md): the
+    /// guard stops it at the first step past a bound, before any state overflows.
+    #[test]
+    fn an_unstable_gain_stops_the_loop_with_diverged() {
+        let parameters = WagonParameters::default();
+        let clock = StepClock::new(1e-3, 1e-4).unwrap();
+        let model = StateSpace::new(parameters, Coupling::Physical).unwrap();
+        let plant = Plant::new(model, Actuator::default(), clock.physics_step()).unwrap();
+        let config = SuspensionControllerConfig {
+            pid: PidConfig {
+                gains: PAPER_GAINS,
+                ..PidConfig::default()
+            },
+            ..SuspensionControllerConfig::default()
+        };
+        let controller = SuspensionController::new(config, parameters.secondary_damping).unwrap();
+        let track = TrackConfig::paper().build().unwrap();
+        let mut closed_loop = ClosedLoop::new(
+            plant,
+            Some(controller),
+            track,
+            LoopOptions::new(clock, 20.0),
+        );
+        let mut last = None;
+        let err = closed_loop.run(|s| last = Some(*s)).unwrap_err();
+        let LoopError::Diverged(d) = err else {
+            panic!("{err:?}")
+        };
+        let last = last.unwrap();
+        // The step before was inside every bound, this one is not.
+        assert_eq!(last.step + 1, d.step);
+        assert!(DivergenceGuard::default()
+            .check_motion(&last.motion, last.step, last.time)
+            .is_ok());
+        assert!(d.value.is_finite() && d.value.abs() > d.bound, "{d}");
+        eprintln!("{d}");
     }
 }

@@ -31,8 +31,10 @@
 use pid_controller::{AccelerometerSamples, ControlError, Lqg, Lqr, ModalSkyhook, Skyhook};
 use ride_comfort::{peak_abs, rms, sperling_wz, weighted_rms, ComfortError, Weighting};
 use track_input::{PsdConfig, Track, TrackConfig, TrackError};
-use wagon_plant::two_bogie::{TwoBogieInputs, VehicleParameters, ZohStepper20, BOGIE_COUNT};
-use wagon_plant::StepClock;
+use wagon_plant::two_bogie::{
+    TwoBogieInputs, VehicleParameters, ZohStepper20, BOGIE_COUNT, RIGID_DOF_NAMES,
+};
+use wagon_plant::{BodyState, DivergenceGuard, StepClock};
 
 use crate::LoopError;
 
@@ -159,6 +161,9 @@ pub struct TwoBogieClosedLoop {
     track: Track,
     clock: StepClock,
     force_limit: Option<f64>,
+    divergence_guard: Option<DivergenceGuard>,
+    /// Velocity of every degree of freedom at the last step, for the guard's mean accelerations.
+    previous_velocity: [f64; RIGID_DOF_NAMES.len()],
     previous_floor_velocity: [f64; FLOOR_POINTS],
     previous_bogie_velocity: [f64; BOGIE_COUNT],
     previous_actuator_forces: [f64; BOGIE_COUNT],
@@ -169,7 +174,8 @@ impl TwoBogieClosedLoop {
     /// A loop at step 0. The stepper's step should be `clock.physics_step()` (normally new: at
     /// rest); the track's wheel positions those of [`two_bogie_wheel_positions`]. `force_limit`
     /// (N, > 0) is the ideal actuator's saturation, applied on top of any controller limit. An LQR
-    /// or LQG must have been designed for `clock.period()`.
+    /// or LQG must have been designed for `clock.period()`. The default [`DivergenceGuard`]
+    /// watches every degree of freedom ([`TwoBogieClosedLoop::with_divergence_guard`]).
     pub fn new(
         stepper: ZohStepper20,
         controller: TwoBogieController,
@@ -196,6 +202,8 @@ impl TwoBogieClosedLoop {
             }
         }
         Ok(Self {
+            divergence_guard: Some(DivergenceGuard::default()),
+            previous_velocity: dof_velocities(&stepper),
             previous_floor_velocity: stepper.floor_velocities(),
             previous_bogie_velocity: bogie_velocities(&stepper),
             previous_actuator_forces: [0.0; BOGIE_COUNT],
@@ -206,6 +214,14 @@ impl TwoBogieClosedLoop {
             force_limit,
             next: 0,
         })
+    }
+
+    /// The same loop with `guard` (`None`: no check) in place of the default one.
+    pub fn with_divergence_guard(self, guard: Option<DivergenceGuard>) -> Self {
+        Self {
+            divergence_guard: guard,
+            ..self
+        }
     }
 
     pub fn stepper(&self) -> &ZohStepper20 {
@@ -225,6 +241,19 @@ impl TwoBogieClosedLoop {
         let k = self.next;
         let time = self.clock.time(k);
         let period = self.clock.period();
+        let dof_velocity = dof_velocities(&self.stepper);
+        if let Some(guard) = &self.divergence_guard {
+            // Pitch and bending are rad and rad/s² (or their modal units): the bounds are still
+            // far beyond any vehicle.
+            let position = self.stepper.state();
+            let bodies = (0..RIGID_DOF_NAMES.len()).map(|i| BodyState {
+                body: RIGID_DOF_NAMES[i],
+                displacement: position[i],
+                velocity: dof_velocity[i],
+                acceleration: (dof_velocity[i] - self.previous_velocity[i]) / period,
+            });
+            guard.check(bodies, k, time).map_err(LoopError::Diverged)?;
+        }
         let velocity = self.stepper.floor_velocities();
         let floor_acceleration: [f64; FLOOR_POINTS] =
             std::array::from_fn(|i| (velocity[i] - self.previous_floor_velocity[i]) / period);
@@ -253,6 +282,7 @@ impl TwoBogieClosedLoop {
             },
             self.clock.substeps(),
         )?;
+        self.previous_velocity = dof_velocity;
         self.previous_floor_velocity = velocity;
         self.previous_bogie_velocity = bogie_velocity;
         self.previous_actuator_forces = actuator_forces;
@@ -277,6 +307,12 @@ impl TwoBogieClosedLoop {
         }
         Ok(record)
     }
+}
+
+/// Velocity of every degree of freedom ([`RIGID_DOF_NAMES`] order).
+fn dof_velocities(stepper: &ZohStepper20) -> [f64; RIGID_DOF_NAMES.len()] {
+    let n = RIGID_DOF_NAMES.len();
+    std::array::from_fn(|i| stepper.state()[n + i])
 }
 
 /// Bounce velocity of each bogie centre (front, rear), m/s.
@@ -399,6 +435,36 @@ mod tests {
         for (p, expected) in positions.into_iter().zip([0.0, 2.56, 19.0, 21.56]) {
             assert!((p - expected).abs() < 1e-12, "{positions:?}");
         }
+    }
+
+    #[test]
+    fn the_guard_watches_every_degree_of_freedom() {
+        let v = VehicleParameters::manchester();
+        let clock = StepClock::new(1e-3, 1e-4).unwrap();
+        let new_loop = || {
+            let stepper = ZohStepper20::new(
+                wagon_plant::two_bogie::TwoBogieModel::new(v).unwrap(),
+                clock.physics_step(),
+            )
+            .unwrap();
+            let track = two_bogie_track(&v, PsdConfig::Fra { class: 4 }, 7, 40.0).unwrap();
+            TwoBogieClosedLoop::new(stepper, TwoBogieController::Passive, track, clock, None)
+                .unwrap()
+        };
+        // The default guard: a passive coach over FRA class 4 track is a vehicle.
+        assert_eq!(new_loop().run(1.0).unwrap().steps(), 1000);
+        // A 1 µm bound: passed within the first step, and named.
+        let tight = DivergenceGuard::new(1e-6, f64::INFINITY).unwrap();
+        let err = new_loop()
+            .with_divergence_guard(Some(tight))
+            .run(1.0)
+            .unwrap_err();
+        let LoopError::Diverged(d) = err else {
+            panic!("{err:?}")
+        };
+        assert!(RIGID_DOF_NAMES.contains(&d.body), "{d}");
+        assert!(d.value.abs() > 1e-6 && d.step == 1 && d.time == 1e-3, "{d}");
+        assert!(new_loop().with_divergence_guard(None).run(0.1).is_ok());
     }
 
     #[test]
