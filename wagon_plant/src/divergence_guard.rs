@@ -139,6 +139,14 @@ impl DivergenceGuard {
         })
     }
 
+    /// A guard with no bounds: it trips on NaN/inf only.
+    pub fn non_finite_only() -> Self {
+        Self {
+            displacement_bound: f64::INFINITY,
+            acceleration_bound: f64::INFINITY,
+        }
+    }
+
     /// Bound on |displacement|, m.
     pub fn displacement_bound(&self) -> f64 {
         self.displacement_bound
@@ -302,7 +310,11 @@ mod tests {
 
     #[test]
     fn nan_and_inf_trip_it_whatever_the_bounds() {
-        let none = DivergenceGuard::new(f64::INFINITY, f64::INFINITY).unwrap();
+        let none = DivergenceGuard::non_finite_only();
+        assert_eq!(
+            none,
+            DivergenceGuard::new(f64::INFINITY, f64::INFINITY).unwrap()
+        );
         let mut m = at_rest();
         m.displacement[0] = 1e300;
         m.acceleration[0] = 1e300;

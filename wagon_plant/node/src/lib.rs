@@ -9,6 +9,8 @@
 //! again. With `busy_wait` > 0 it polls for the answers for up to that long each step instead of
 //! sleeping until they come: one core busy, a shorter round trip where waking is slow.
 //! Realtime: the node paces against the wall clock (× `rate`) and uses the latest inputs it has.
+//! In both, every step is checked by the divergence guard before it is published: past a bound
+//! the run stops, or with `on_divergence = passive` goes on with no actuator force.
 
 //!
 //! The library holds the node's logic as plain values in and out, tested without DDS:
@@ -17,10 +19,12 @@
 //! * [`peers`]: the track node and the controller, and when one is lost;
 //! * [`lockstep`]: the answers of one step, stamp gating, the peer-loss decision;
 //! * [`realtime`]: pacing and the latest inputs;
+//! * [`divergence`]: the divergence guard's verdict at each step, and going passive;
 //! * [`round_trips`]: the lockstep round-trip percentiles;
 //! * [`outputs`]: the publishers of a step's messages and of `/ride/comfort`;
 //! * [`run`]: the thin DDS loop over all of these.
 
+pub mod divergence;
 pub mod lockstep;
 pub mod outputs;
 pub mod params;

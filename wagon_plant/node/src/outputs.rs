@@ -1,11 +1,15 @@
 //! What the plant publishes: the messages of a step ([`StepMessages`], built as the simulated bag
-//! builds them) and `/ride/comfort`.
+//! builds them), `/ride/comfort`, and the `/diagnostics` status of a tripped divergence guard
+//! ([`divergence_status`]).
 
 use ride_comfort::PeriodicComfort;
-use wagon_msgs::msg::{Clock, DiagnosticArray, Imu, JointState, Time, WrenchStamped};
+use wagon_msgs::msg::{
+    Clock, DiagnosticArray, DiagnosticStatus, Header, Imu, JointState, KeyValue, Time,
+    WrenchStamped,
+};
 use wagon_msgs::step::StepMessages;
 use wagon_msgs::{topics, wire};
-use wagon_plant::{seconds, Plant, BODY_NAMES, BOGIE, COACH};
+use wagon_plant::{seconds, Divergence, OnDivergence, Plant, BODY_NAMES, BOGIE, COACH};
 use wagon_ros::ros2_client::Publisher;
 
 /// The publishers of a step's messages.
@@ -103,5 +107,77 @@ impl ComfortMonitor {
             ))
             .await
             .map_err(|e| format!("cannot publish {}: {e:?}", topics::RIDE_COMFORT.name))
+    }
+}
+
+/// The `/diagnostics` message of node `node` (its fully qualified name) whose divergence guard
+/// tripped with `divergence`, handled by `on_divergence`, stamped `stamp`: one status at ERROR
+/// level named `<node>: divergence`, with the body, quantity, value, bound, step and time.
+pub fn divergence_status(
+    node: &str,
+    divergence: &Divergence,
+    on_divergence: OnDivergence,
+    stamp: Time,
+) -> DiagnosticArray {
+    let d = divergence;
+    let outcome = match on_divergence {
+        OnDivergence::Stop => "run stopped",
+        OnDivergence::Passive => "actuator force zero, continuing passive",
+    };
+    DiagnosticArray {
+        header: Header::new(stamp, ""),
+        status: vec![DiagnosticStatus {
+            level: DiagnosticStatus::ERROR,
+            name: format!("{node}: divergence"),
+            message: format!("the closed loop diverged: {d}; {outcome}"),
+            hardware_id: node.to_owned(),
+            values: vec![
+                KeyValue::new("body", d.body),
+                KeyValue::new("quantity", d.quantity.name()),
+                KeyValue::new("value", d.value.to_string()),
+                KeyValue::new("bound", d.bound.to_string()),
+                KeyValue::new("unit", d.quantity.unit()),
+                KeyValue::new("step", d.step.to_string()),
+                KeyValue::new("time_s", d.time.to_string()),
+                KeyValue::new("on_divergence", on_divergence.name()),
+            ],
+        }],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wagon_plant::Quantity;
+
+    #[test]
+    fn a_divergence_is_an_error_status_naming_the_body_and_the_step() {
+        let d = Divergence {
+            body: "bogie",
+            quantity: Quantity::Displacement,
+            value: 10.03,
+            bound: 10.0,
+            step: 5741,
+            time: 5.741,
+        };
+        let m = divergence_status(
+            "/wagon_plant",
+            &d,
+            OnDivergence::Passive,
+            Time::from_nanos(7),
+        );
+        let s = &m.status[0];
+        assert_eq!(s.level, DiagnosticStatus::ERROR);
+        assert_eq!(s.name, "/wagon_plant: divergence");
+        assert!(
+            s.message.contains("bogie displacement") && s.message.contains("step 5741"),
+            "{}",
+            s.message
+        );
+        let value = |k: &str| s.values.iter().find(|v| v.key == k).unwrap().value.clone();
+        assert_eq!(
+            (value("body"), value("step"), value("on_divergence")),
+            ("bogie".into(), "5741".into(), "passive".into())
+        );
     }
 }

@@ -6,7 +6,10 @@
 //! parameter with its declared type, and where a value is missing the declared default stands
 //! ([`Params`]), so that no default is written twice.
 
-use wagon_plant::{Actuator, Coupling, Plant, StateSpace, StepClock, WagonParameters};
+use wagon_plant::{
+    Actuator, Coupling, DivergenceGuard, OnDivergence, Plant, StateSpace, StepClock,
+    WagonParameters, DEFAULT_ACCELERATION_BOUND_M_S2, DEFAULT_DISPLACEMENT_BOUND_M,
+};
 use wagon_ros::node::{Allowed, ParamDecl};
 use wagon_ros::params::ParamValue;
 
@@ -78,6 +81,26 @@ pub fn declarations() -> Vec<ParamDecl> {
             "a peer silent for peer_timeout: stop (with an error naming it) or continue (passive for a lost controller, flat track for a lost track node, with a warning; a peer that answers again rejoins)",
         )
         .allow(Allowed::one_of(&["stop", "continue"])),
+        ParamDecl::new(
+            "divergence_displacement_m",
+            DEFAULT_DISPLACEMENT_BOUND_M,
+            "divergence guard: a body's |displacement| beyond this (or any state NaN/inf) is an unstable loop, handled by on_divergence",
+        )
+        .unit("m")
+        .allow(Allowed::positive()),
+        ParamDecl::new(
+            "divergence_acceleration_m_s2",
+            DEFAULT_ACCELERATION_BOUND_M_S2,
+            "divergence guard: a body's |acceleration| beyond this (10 000 g) is an unstable loop",
+        )
+        .unit("m/s²")
+        .allow(Allowed::positive()),
+        ParamDecl::new(
+            "on_divergence",
+            OnDivergence::default().name(),
+            "the divergence guard tripped: stop (error naming the body and step, non-zero exit) or passive (actuator force zero for the rest of the run); both publish an ERROR status on /diagnostics",
+        )
+        .allow(Allowed::one_of(&OnDivergence::NAMES)),
         ParamDecl::new(
             "startup_timeout",
             60.0,
@@ -154,7 +177,20 @@ pub fn settings(get: impl Fn(&str) -> Option<ParamValue>) -> Result<Settings, St
     let clock = step_clock(&get)?;
     // What the plant itself refuses (the step with this actuator, ...).
     Plant::new(model.clone(), actuator, clock.physics_step()).map_err(|e| e.to_string())?;
+    divergence_guard(&get)?;
     Ok(Settings { model, actuator })
+}
+
+/// The divergence guard of `divergence_displacement_m` and `divergence_acceleration_m_s2`.
+pub fn divergence_guard(
+    get: impl Fn(&str) -> Option<ParamValue>,
+) -> Result<DivergenceGuard, String> {
+    let p = Params(get);
+    DivergenceGuard::new(
+        p.f64("divergence_displacement_m"),
+        p.f64("divergence_acceleration_m_s2"),
+    )
+    .map_err(|e| e.to_string())
 }
 
 /// Parameters read by name through `get` (a node's [`wagon_ros::ParamServer`], or the values of
@@ -251,6 +287,10 @@ pub struct RunParams {
     pub busy_wait: f64,
     /// Before step 0, wait for this many `/wagon/state` subscribers.
     pub wait_for_subscribers: usize,
+    /// The bounds checked at every step.
+    pub divergence_guard: DivergenceGuard,
+    /// What the plant does once they are passed.
+    pub on_divergence: OnDivergence,
 }
 
 impl RunParams {
@@ -265,6 +305,10 @@ impl RunParams {
             resend_interval: p.f64("resend_interval"),
             busy_wait: p.f64("busy_wait"),
             wait_for_subscribers: usize::try_from(p.i64("wait_for_subscribers")).unwrap_or(0),
+            // Refused by `settings` (at start and in every set) unless valid, so the default
+            // stands only where the declaration's own check already failed.
+            divergence_guard: divergence_guard(&p.0).unwrap_or_default(),
+            on_divergence: OnDivergence::from_name(&p.string("on_divergence")).unwrap_or_default(),
         }
     }
 
@@ -321,6 +365,8 @@ mod tests {
                 resend_interval: 0.5,
                 busy_wait: 0.0,
                 wait_for_subscribers: 0,
+                divergence_guard: DivergenceGuard::default(),
+                on_divergence: OnDivergence::Stop,
             }
         );
         assert_eq!((run.timeout_s(0), run.timeout_s(1)), (60.0, 10.0));
@@ -359,6 +405,33 @@ mod tests {
         assert!(!e.is_empty());
         let v = values("p --ros-args -p coupling:=paper -p force_limit:=1000.0");
         assert!(settings(|n| v.get(n).cloned()).is_ok());
+    }
+
+    #[test]
+    fn the_divergence_guard_is_read_and_a_bad_choice_refused_by_name() {
+        let v = values(
+            "p --ros-args -p on_divergence:=passive -p divergence_displacement_m:=2.5 \
+             -p divergence_acceleration_m_s2:=100.0",
+        );
+        let run = RunParams::from_params(|n| v.get(n).cloned());
+        assert_eq!(run.on_divergence, OnDivergence::Passive);
+        assert_eq!(
+            run.divergence_guard,
+            DivergenceGuard::new(2.5, 100.0).unwrap()
+        );
+        for bad in [
+            "on_divergence:=continue",
+            "divergence_displacement_m:=0.0",
+            "divergence_acceleration_m_s2:=-1.0",
+        ] {
+            let args = RosArgs::parse(format!("p --ros-args -p {bad}").split_whitespace()).unwrap();
+            let e = resolve_params(&declarations(), &args, "/wagon_plant")
+                .err()
+                .unwrap_or_else(|| panic!("{bad} accepted"))
+                .to_string();
+            let name = bad.split(':').next().unwrap();
+            assert!(e.contains(name), "{bad}: {e}");
+        }
     }
 
     #[test]

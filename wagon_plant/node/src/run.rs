@@ -12,8 +12,9 @@ use wagon_msgs::{topics, wire};
 use wagon_plant::{seconds, Coupling, Plant};
 use wagon_ros::node::Started;
 
+use crate::divergence::{DivergenceWatch, Verdict};
 use crate::lockstep::StepWait;
-use crate::outputs::{ComfortMonitor, Outputs};
+use crate::outputs::{divergence_status, ComfortMonitor, Outputs};
 use crate::params::{settings, RunParams, Start};
 use crate::peers::Peers;
 use crate::realtime::{self, Latest};
@@ -66,6 +67,17 @@ pub fn run(started: Started) -> Result<(), String> {
     let mut rail_gate = StampGate::new(clock.period_ns());
     let mut command_gate = StampGate::new(clock.period_ns());
     let state_topic = node.resolve_topic(topics::WAGON_STATE.name);
+    let node_name = node.fully_qualified_name();
+    let diagnostics_publisher = diagnostics.clone();
+    let publish_divergence = |d: &wagon_plant::Divergence, on| {
+        let message = divergence_status(&node_name, d, on, wagon_msgs::faults::wall_time());
+        let publisher = diagnostics_publisher.clone();
+        async move {
+            if let Err(e) = publisher.async_publish(message).await {
+                log::warn!("cannot publish {}: {e:?}", topics::DIAGNOSTICS.name);
+            }
+        }
+    };
     let node = &node;
     let body = async {
         let mut shutdown = Box::pin(shutdown.fuse());
@@ -105,6 +117,7 @@ pub fn run(started: Started) -> Result<(), String> {
         let last_step = (duration > 0.0).then(|| clock.steps_for(duration));
         let mut latest = Latest::new(Instant::now());
         let mut peers = Peers::default();
+        let mut divergence = DivergenceWatch::default();
         log::info!(
             "{} stepping, coupling {}, control period {} s, physics step {} s, duration {}",
             if lockstep { "lockstep" } else { "realtime" },
@@ -124,8 +137,10 @@ pub fn run(started: Started) -> Result<(), String> {
             let stamp = Time::from_nanos(stamp_ns);
             if node.params().version() != version {
                 version = node.params().version();
-                match settings(|n| node.params().get(n)) {
-                    Ok(s) => match plant.reconfigure(s.model, s.actuator) {
+                match settings(|n| node.params().get(n))
+                    .and_then(|s| Ok((divergence.model(s.model)?, s.actuator)))
+                {
+                    Ok((model, actuator)) => match plant.reconfigure(model, actuator) {
                         Ok(()) => log::info!(
                             "parameters changed at t = {} s: plant rebuilt",
                             seconds(stamp_ns)
@@ -139,6 +154,27 @@ pub fn run(started: Started) -> Result<(), String> {
                     ),
                 }
                 live = RunParams::from_params(|n| node.params().get(n));
+            }
+            match divergence.check(
+                &mut plant,
+                &live.divergence_guard,
+                live.on_divergence,
+                k,
+                seconds(stamp_ns),
+            ) {
+                Verdict::Fine => {}
+                Verdict::Stop(d, error) => {
+                    publish_divergence(&d, live.on_divergence).await;
+                    // As at the end of a run: the writer alive a little, for the status to leave.
+                    Timer::after(Duration::from_millis(300)).await;
+                    return Err(error);
+                }
+                Verdict::WentPassive(d) => {
+                    log::error!(
+                        "the closed loop diverged: {d}; on_divergence: passive: actuator force zero for the rest of the run"
+                    );
+                    publish_divergence(&d, live.on_divergence).await;
+                }
             }
             outputs.publish(&plant, stamp).await?;
             if lockstep {
@@ -281,6 +317,15 @@ pub fn run(started: Started) -> Result<(), String> {
         }
         if let Err(err) = wagon_ros::diagnostics::publish(&faults, &diagnostics).await {
             log::warn!("{err}");
+        }
+        // The ERROR status once more at the end, for a subscriber that came late.
+        if let Some(d) = divergence.passive_since() {
+            log::warn!(
+                "passive since step {} (t = {} s), where the closed loop diverged",
+                d.step,
+                d.time
+            );
+            publish_divergence(d, wagon_plant::OnDivergence::Passive).await;
         }
         // Reliable delivery of the last step to slow subscribers needs the writers alive a little.
         Timer::after(Duration::from_millis(300)).await;
