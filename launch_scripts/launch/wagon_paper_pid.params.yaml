@@ -32,6 +32,7 @@
     stepping: lockstep
     wait_for_subscribers: 0
     busy_wait: 0.0
+    on_divergence: stop
 /pid_controller:
   ros__parameters:
     kp: 269.4

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use launch_scripts::run::{params_file, run_scenario, Progress, RunOptions};
+use launch_scripts::run::{params_file, run_scenario, PlantNodeOptions, Progress, RunOptions};
 use launch_scripts::scenario::{AnyScenario, RunConfig, Scenario};
 use launch_scripts::simulate::{simulate, RunTrace};
 use launch_scripts::two_bogie::{self, TwoBogieScenario, TwoBogieTrace};
@@ -13,7 +13,7 @@ use ride_comfort::report::{improvements, table, RunFigures};
 use serde_json::json;
 use wagon_bag_transport::args::non_negative;
 use wagon_plant::two_bogie::{TwoBogieModel, TwoBogieModes, VehicleParameters, FLOOR_POINT_NAMES};
-use wagon_plant::{Coupling, ModalAnalysis, BOGIE, COACH};
+use wagon_plant::{Coupling, ModalAnalysis, OnDivergence, BOGIE, COACH};
 
 #[derive(Parser)]
 #[command(
@@ -34,6 +34,19 @@ struct PlantOptions {
     /// slow, as in VMs, at the price of a busy core.
     #[arg(long, value_name = "SECONDS", default_value_t = 0.0, value_parser = non_negative, allow_hyphen_values = true)]
     busy_wait: f64,
+    /// What the plant does when its divergence guard trips (its `on_divergence` parameter):
+    /// `stop` the run with an error, or go on `passive` with no actuator force.
+    #[arg(long, value_name = "stop|passive", default_value = "stop", value_parser = parse_on_divergence)]
+    on_divergence: OnDivergence,
+}
+
+impl PlantOptions {
+    fn node_options(&self) -> PlantNodeOptions {
+        PlantNodeOptions {
+            busy_wait: self.busy_wait,
+            on_divergence: self.on_divergence,
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -140,6 +153,15 @@ enum Command {
     Frf(launch_scripts::frf::FrfArgs),
 }
 
+fn parse_on_divergence(s: &str) -> std::result::Result<OnDivergence, String> {
+    OnDivergence::from_name(s).ok_or_else(|| {
+        format!(
+            "unknown on_divergence `{s}`; expected {}",
+            OnDivergence::NAMES.join(" or ")
+        )
+    })
+}
+
 fn parse_coupling(s: &str) -> std::result::Result<Coupling, String> {
     Coupling::from_name(s)
         .ok_or_else(|| format!("unknown coupling `{s}`; expected passive, physical or paper"))
@@ -176,7 +198,7 @@ fn main() -> ExitCode {
             RunOptions {
                 record: !no_record,
                 trace_csv,
-                busy_wait: plant.busy_wait,
+                plant: plant.node_options(),
             },
             json,
             plot.as_deref(),
@@ -185,7 +207,7 @@ fn main() -> ExitCode {
             scenario,
             run,
             plant,
-        } => cmd_params(&scenario, run.as_deref(), plant.busy_wait),
+        } => cmd_params(&scenario, run.as_deref(), &plant.node_options()),
         Command::Tune {
             scenario,
             coupling,
@@ -215,7 +237,7 @@ fn main() -> ExitCode {
 
 type Result<T> = std::result::Result<T, Box<dyn std::error::Error>>;
 
-fn cmd_params(name: &str, run: Option<&str>, busy_wait: f64) -> Result<()> {
+fn cmd_params(name: &str, run: Option<&str>, plant: &PlantNodeOptions) -> Result<()> {
     let scenario = Scenario::load(name)?;
     let chosen = match run {
         Some(r) => scenario.runs.iter().find(|x| x.name == r).ok_or_else(|| {
@@ -228,7 +250,7 @@ fn cmd_params(name: &str, run: Option<&str>, busy_wait: f64) -> Result<()> {
         })?,
         None => scenario.runs.last().ok_or("the scenario has no runs")?,
     };
-    print!("{}", params_file(&scenario, chosen, 0, busy_wait)?);
+    print!("{}", params_file(&scenario, chosen, 0, plant)?);
     Ok(())
 }
 

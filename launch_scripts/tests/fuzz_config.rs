@@ -311,7 +311,7 @@ fn random_yaml_as_a_scenario() {
 fn paper_params() -> String {
     let s = Scenario::load("paper").unwrap();
     let run = s.runs.iter().find(|r| r.name == "pid").unwrap();
-    launch_scripts::run::params_file(&s, run, 0, 0.0).unwrap()
+    launch_scripts::run::params_file(&s, run, 0, &Default::default()).unwrap()
 }
 
 const NODES: [&str; 3] = ["/wagon_plant", "/pid_controller", "/track_input"];

@@ -39,7 +39,11 @@ fn check(label: &str, scenario_path: &str) {
     std::fs::create_dir_all(&dir).unwrap();
     for run in &scenario.runs {
         let path = dir.join(format!("{}.yaml", run.name));
-        std::fs::write(&path, params_file(&scenario, run, 1, 0.0).unwrap()).unwrap();
+        std::fs::write(
+            &path,
+            params_file(&scenario, run, 1, &Default::default()).unwrap(),
+        )
+        .unwrap();
         let path = path.display().to_string();
         let args = RosArgs::parse(["--ros-args", "--params-file", path.as_str()]).unwrap();
         for (node, decls) in nodes() {

@@ -30,7 +30,7 @@ use wagon_plant::BODY_NAMES;
 use crate::scenario::{RunConfig, Scenario};
 
 pub use monitor::MONITOR_NODE;
-pub use params_file::params_file;
+pub use params_file::{params_file, PlantNodeOptions};
 pub use process::node_bin_dir;
 
 use monitor::{Monitor, Sink};
@@ -99,8 +99,8 @@ pub struct RunOptions {
     pub record: bool,
     /// Write each run's samples as CSV into this directory (`<run>.csv`).
     pub trace_csv: Option<PathBuf>,
-    /// The plant's `busy_wait`, s (0: it sleeps while it waits for the answers).
-    pub busy_wait: f64,
+    /// The plant's `busy_wait` and `on_divergence`.
+    pub plant: PlantNodeOptions,
 }
 
 /// One run over DDS: its samples as the table and the figures need them, and its bag.
@@ -180,7 +180,7 @@ fn run_one(
     let params = dir.join("params.yaml");
     fs::write(
         &params,
-        params_file(scenario, run, subscribers, options.busy_wait)?,
+        params_file(scenario, run, subscribers, &options.plant)?,
     )
     .map_err(io(format!("cannot write {}", params.display())))?;
 
@@ -312,7 +312,7 @@ fn run_one(
     if present > subscribers {
         fs::write(
             &params,
-            params_file(scenario, run, present, options.busy_wait)?,
+            params_file(scenario, run, present, &options.plant)?,
         )
         .map_err(io(format!("cannot write {}", params.display())))?;
     }

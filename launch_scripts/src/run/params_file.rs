@@ -3,6 +3,7 @@
 use pid_controller::AntiWindup;
 use serde_yaml::{Mapping, Value};
 use wagon_msgs::topics;
+use wagon_plant::OnDivergence;
 
 use crate::scenario::{RunConfig, Scenario};
 
@@ -22,13 +23,23 @@ fn section(entries: Vec<(&str, Value)>) -> Value {
     Value::Mapping(node)
 }
 
+/// The plant's parameters that `wagon run` and `wagon params` take from their command line, not
+/// from the scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlantNodeOptions {
+    /// `busy_wait`, s (0: the plant sleeps while it waits for the answers).
+    pub busy_wait: f64,
+    /// `on_divergence`.
+    pub on_divergence: OnDivergence,
+}
+
 /// The parameters of each node for one run, as an rcl params file: the plant waits for
-/// `extra_subscribers` subscribers of `/wagon/state` and busy-waits up to `busy_wait` s a step.
+/// `extra_subscribers` subscribers of `/wagon/state`, with `plant`'s options.
 pub fn params_file(
     scenario: &Scenario,
     run: &RunConfig,
     extra_subscribers: i64,
-    busy_wait: f64,
+    plant_options: &PlantNodeOptions,
 ) -> Result<String, RunError> {
     let unsupported = |reason: String| RunError::Unsupported {
         run: run.name.clone(),
@@ -95,7 +106,11 @@ pub fn params_file(
         ("duration", double(scenario.duration)),
         ("stepping", Value::from("lockstep")),
         ("wait_for_subscribers", Value::from(extra_subscribers)),
-        ("busy_wait", double(busy_wait)),
+        ("busy_wait", double(plant_options.busy_wait)),
+        (
+            "on_divergence",
+            Value::from(plant_options.on_divergence.name()),
+        ),
     ]);
 
     let mut file = Mapping::new();
