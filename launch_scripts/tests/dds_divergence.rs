@@ -43,11 +43,21 @@ fn unstable_scenario(dir: &Path) -> (std::path::PathBuf, u64, String) {
     (scenario, step, body)
 }
 
-fn wagon_run(scenario: &Path, dir: &Path, on_divergence: &str, domain: &str) -> std::process::Output {
+fn wagon_run(
+    scenario: &Path,
+    dir: &Path,
+    on_divergence: &str,
+    domain: &str,
+) -> std::process::Output {
     Command::new(wagon())
         .arg("run")
         .arg(scenario)
-        .args(["--no-record", "--on-divergence", on_divergence, "--trace-csv"])
+        .args([
+            "--no-record",
+            "--on-divergence",
+            on_divergence,
+            "--trace-csv",
+        ])
         .arg(dir.join("trace"))
         .arg("--out")
         .arg(dir.join("out"))
@@ -65,7 +75,10 @@ fn an_unstable_loop_stops_the_plant_at_the_step_it_diverges() {
     let out = wagon_run(&scenario, &dir, "stop", "35");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{err}");
-    assert!(err.contains("`wagon_plant` exited with exit status: 1"), "{err}");
+    assert!(
+        err.contains("`wagon_plant` exited with exit status: 1"),
+        "{err}"
+    );
     let log = std::fs::read_to_string(dir.join("out/pid/wagon_plant.log")).unwrap();
     // The same step as in process: the crossing is caught by the first sample past the bound.
     let line = format!("the closed loop diverged: {body} displacement");
@@ -92,7 +105,8 @@ fn on_divergence_passive_drops_the_force_and_completes_the_run() {
         "logged once:\n{log}"
     );
     assert!(
-        log.contains(&format!("{body} displacement")) && log.contains(&format!("at step {step} (t = ")),
+        log.contains(&format!("{body} displacement"))
+            && log.contains(&format!("at step {step} (t = ")),
         "{log}"
     );
     let (header, rows) = columns(&dir.join("trace/pid.csv"));
@@ -101,7 +115,10 @@ fn on_divergence_passive_drops_the_force_and_completes_the_run() {
     assert_eq!(rows.len(), 7001, "every step of the run");
     let (before, after): (Vec<_>, Vec<_>) = rows.iter().partition(|r| (r[k] as u64) < step);
     assert_eq!(after.len() as u64, 7001 - step);
-    assert!(before.iter().any(|r| r[force] != 0.0), "the actuator never pushed");
+    assert!(
+        before.iter().any(|r| r[force] != 0.0),
+        "the actuator never pushed"
+    );
     assert!(
         after.iter().all(|r| r[force] == 0.0),
         "force after step {step}: {:?}",

@@ -125,7 +125,7 @@ impl DivergenceGuard {
             ("divergence_displacement_m", displacement_bound_m),
             ("divergence_acceleration_m_s2", acceleration_bound_m_s2),
         ] {
-            if !(value > 0.0) {
+            if value.is_nan() || value <= 0.0 {
                 return Err(PlantError::InvalidDivergenceBound {
                     name,
                     reason: "must be a positive number (or infinite for no bound)",
@@ -179,8 +179,7 @@ impl DivergenceGuard {
                     self.acceleration_bound,
                 ),
             ] {
-                // `!(|v| <= bound)` so that NaN trips too.
-                if !value.is_finite() || !(value.abs() <= bound) {
+                if !value.is_finite() || value.abs() > bound {
                     return Err(Divergence {
                         body: b.body,
                         quantity,
