@@ -4,6 +4,7 @@
 //! `wagon simulate` composes the plant, the track and the controller directly in one process, in
 //! the same order as the nodes do over DDS in lockstep (see [`simulate`]), so that the two give the
 //! same samples. A `model: two_bogie` scenario runs in process only, through [`two_bogie`].
+//! [`sweep`] runs a scenario over axes of its keys on every core.
 
 pub mod comfort;
 pub mod frf;
@@ -12,4 +13,5 @@ pub mod run;
 pub mod scenario;
 pub mod simulate;
 pub mod simulated_bag;
+pub mod sweep;
 pub mod two_bogie;

@@ -138,6 +138,10 @@ enum Command {
     /// rail profile with the wheel delays, and on a PSD track the response PSD and its RMS,
     /// Wb, Wk and Sperling figures computed directly (no time simulation).
     Frf(launch_scripts::frf::FrfArgs),
+    /// Run a scenario over axes of its keys (lists, ranges, seeds; a grid or zipped) in process
+    /// on every core: one row per run in DIR/runs.csv (the axis values, ok or the error, every
+    /// figure per position), the mean and p95 per axis value in DIR/summary.csv.
+    Sweep(launch_scripts::sweep::SweepArgs),
 }
 
 fn parse_coupling(s: &str) -> std::result::Result<Coupling, String> {
@@ -203,6 +207,9 @@ fn main() -> ExitCode {
         },
         Command::Comfort(args) => launch_scripts::comfort::run(&args).map(|out| print!("{out}")),
         Command::Frf(args) => launch_scripts::frf::run(&args).map(|out| print!("{out}")),
+        Command::Sweep(args) => launch_scripts::sweep::run(&args)
+            .map(|out| print!("{out}"))
+            .map_err(|e| e as Box<dyn std::error::Error>),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -504,7 +504,9 @@ fn model_of(text: &str) -> Option<Model> {
 }
 
 /// The text of a built-in scenario or a file, its origin for messages and its base directory.
-fn read_scenario(name_or_path: &str) -> Result<(String, String, PathBuf), ScenarioError> {
+pub(crate) fn read_scenario(
+    name_or_path: &str,
+) -> Result<(String, String, PathBuf), ScenarioError> {
     if let Some((name, text)) = BUILT_IN_SCENARIOS.iter().find(|(n, _)| *n == name_or_path) {
         return Ok((
             (*text).to_owned(),

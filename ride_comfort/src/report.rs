@@ -123,9 +123,9 @@ impl BodyFigures {
         })
     }
 
-    /// The figures in the order of [`BODY_ROWS`]; settling time NaN when never settled, the
+    /// The figures in the order of [`BODY_FIGURES`]; settling time NaN when never settled, the
     /// EN 12299 block figures NaN for a run shorter than 5 s.
-    fn row_values(&self) -> [f64; 10] {
+    pub fn values(&self) -> [f64; 10] {
         [
             self.peak_displacement,
             self.peak_velocity,
@@ -141,18 +141,19 @@ impl BodyFigures {
     }
 }
 
-/// The row labels of a body in [`table`], in the order of [`BodyFigures::row_values`].
-const BODY_ROWS: [&str; 10] = [
-    "peak |x| (m)",
-    "peak |v| (m/s)",
-    PEAK_ACCELERATION_ROW,
-    RMS_ACCELERATION_ROW,
-    SETTLING_ROW,
-    WK_RMS_ROW,
-    SPERLING_ROW,
-    WB_RMS_ROW,
-    CC_MAX_ROW,
-    N_MV_VERTICAL_ROW,
+/// The numeric figures of a body, in the order of [`BodyFigures::values`]: each as (key, row label
+/// of [`table`]); the key is the figure's field name (and JSON key) in [`BodyFigures`].
+pub const BODY_FIGURES: [(&str, &str); 10] = [
+    ("peak_displacement", "peak |x| (m)"),
+    ("peak_velocity", "peak |v| (m/s)"),
+    ("peak_acceleration", PEAK_ACCELERATION_ROW),
+    ("rms_acceleration", RMS_ACCELERATION_ROW),
+    ("settling_time", SETTLING_ROW),
+    ("wk_rms", WK_RMS_ROW),
+    ("sperling_wz", SPERLING_ROW),
+    ("wb_rms", WB_RMS_ROW),
+    ("cc_max", CC_MAX_ROW),
+    ("n_mv_vertical", N_MV_VERTICAL_ROW),
 ];
 
 /// The motion of one body over a run, as plain series: one value per sample, the first at t = 0,
@@ -289,14 +290,14 @@ pub fn table(runs: &[RunFigures]) -> String {
             .map(|&name| {
                 let values: Vec<_> = runs
                     .iter()
-                    .map(|r| r.body(name).map(BodyFigures::row_values))
+                    .map(|r| r.body(name).map(BodyFigures::values))
                     .collect();
                 TableSection {
                     name: name.to_owned(),
-                    rows: BODY_ROWS
+                    rows: BODY_FIGURES
                         .iter()
                         .enumerate()
-                        .map(|(i, label)| TableRow {
+                        .map(|(i, (_, label))| TableRow {
                             label: (*label).to_owned(),
                             values: values
                                 .iter()
@@ -698,5 +699,29 @@ mod tests {
             e.contains("cannot write trace") && e.contains("dir.csv"),
             "{e}"
         );
+    }
+
+    /// The sweep's column names are these keys: each must be the figure's own field, in order.
+    #[test]
+    fn body_figure_keys_are_the_field_names_in_value_order() {
+        let fs = 100.0;
+        let x: Vec<f64> = (0..1000).map(|i| (i as f64 * 0.01).sin()).collect();
+        let f = BodyFigures::from_series(&x, &x, &x, fs, 0.0, 0.02).unwrap();
+        let json = serde_json::to_value(&f).unwrap();
+        let values = f.values();
+        for ((key, _), value) in BODY_FIGURES.iter().zip(values) {
+            let field = json[key].as_f64().unwrap_or(f64::NAN);
+            assert!(
+                field == value || (field.is_nan() && value.is_nan()),
+                "{key}: {field} vs {value}"
+            );
+        }
+        let numeric = json
+            .as_object()
+            .unwrap()
+            .values()
+            .filter(|v| v.is_number() || v.is_null())
+            .count();
+        assert_eq!(numeric, BODY_FIGURES.len());
     }
 }

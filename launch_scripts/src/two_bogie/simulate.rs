@@ -50,14 +50,24 @@ pub fn figures(traces: &[TwoBogieTrace]) -> Result<Vec<TwoBogieFigures>, Comfort
     traces.iter().map(|t| t.record.figures()).collect()
 }
 
-/// A floor position's figures as (row label, value), in table order.
-fn floor_rows(f: &FloorFigures) -> [(&'static str, f64); 5] {
+/// The figures of a floor position, in the order of [`floor_values`]: each as (key of the JSON
+/// document and the sweep's columns, row label of the table).
+pub const FLOOR_FIGURES: [(&str, &str); 5] = [
+    ("peak_acceleration", PEAK_ACCELERATION_ROW),
+    ("rms_acceleration", RMS_ACCELERATION_ROW),
+    ("wk_rms", WK_RMS_ROW),
+    ("wb_rms", WB_RMS_ROW),
+    ("sperling_wz", SPERLING_ROW),
+];
+
+/// A floor position's figures in the order of [`FLOOR_FIGURES`].
+pub fn floor_values(f: &FloorFigures) -> [f64; 5] {
     [
-        (PEAK_ACCELERATION_ROW, f.peak_acceleration),
-        (RMS_ACCELERATION_ROW, f.rms),
-        (WK_RMS_ROW, f.wk_rms),
-        (WB_RMS_ROW, f.wb_rms),
-        (SPERLING_ROW, f.sperling_wz),
+        f.peak_acceleration,
+        f.rms,
+        f.wk_rms,
+        f.wb_rms,
+        f.sperling_wz,
     ]
 }
 
@@ -68,16 +78,18 @@ pub fn table(traces: &[TwoBogieTrace], figures: &[TwoBogieFigures]) -> String {
         .iter()
         .enumerate()
         .map(|(point, name)| {
-            let rows = figures
+            let values = figures
                 .iter()
-                .map(|f| floor_rows(&f.floor[point]))
+                .map(|f| floor_values(&f.floor[point]))
                 .collect::<Vec<_>>();
             TableSection {
                 name: format!("floor, {name}"),
-                rows: (0..5)
-                    .map(|i| TableRow {
-                        label: rows.first().map_or("", |r| r[i].0).to_owned(),
-                        values: rows.iter().map(|r| r[i].1).collect(),
+                rows: FLOOR_FIGURES
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (_, label))| TableRow {
+                        label: (*label).to_owned(),
+                        values: values.iter().map(|v| v[i]).collect(),
                     })
                     .collect(),
                 notes: Vec::new(),
@@ -106,13 +118,12 @@ pub fn table(traces: &[TwoBogieTrace], figures: &[TwoBogieFigures]) -> String {
 
 /// The figures of one floor position as a JSON object.
 fn floor_json(f: &FloorFigures) -> Value {
-    json!({
-        "peak_acceleration": f.peak_acceleration,
-        "rms_acceleration": f.rms,
-        "wk_rms": f.wk_rms,
-        "wb_rms": f.wb_rms,
-        "sperling_wz": f.sperling_wz,
-    })
+    FLOOR_FIGURES
+        .iter()
+        .zip(floor_values(f))
+        .map(|((key, _), value)| ((*key).to_owned(), json!(value)))
+        .collect::<Map<_, _>>()
+        .into()
 }
 
 /// Each figure of `other` over `reference` in percent, by the same keys.

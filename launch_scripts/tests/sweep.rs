@@ -1,0 +1,382 @@
+//! `wagon sweep`: the runs a spec gives, rows equal to separate `wagon simulate` runs, the inputs
+//! refused before any run, resuming after lost rows and a torn last line, a failed run as a row.
+//! No DDS.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use common::{check, temp_dir, wagon};
+use launch_scripts::sweep::spec::{Combine, SweepSpec};
+use serde_json::Value as Json;
+use serde_yaml::Value;
+
+/// The paper coach on random track, 6 s (more than one EN 12299 window) to keep the test short.
+fn paper_random_base(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper_random.yaml"),
+    )
+    .unwrap();
+    let path = dir.join("base.yaml");
+    std::fs::write(&path, text.replace("duration: 20.0", "duration: 6.0")).unwrap();
+    path
+}
+
+fn sweep(args: &[&str]) -> Output {
+    Command::new(wagon())
+        .arg("sweep")
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn write_spec(dir: &Path, text: &str) -> PathBuf {
+    let path = dir.join("spec.yaml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The table as header and rows keyed by run index.
+fn table(path: &Path) -> (Vec<String>, BTreeMap<usize, Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = launch_scripts::sweep::table::split(lines.next().unwrap());
+    let mut rows = BTreeMap::new();
+    for line in lines {
+        let fields = launch_scripts::sweep::table::split(line);
+        let index: usize = fields[0].parse().unwrap();
+        assert!(rows.insert(index, fields).is_none(), "run {index} twice");
+    }
+    (header, rows)
+}
+
+#[test]
+fn grid_and_zip_give_every_combination_once() {
+    let grid = SweepSpec::parse(
+        "base: paper\naxes:\n  track.speed: {from: 10, to: 50, step: 20}\n  runs.pid.controller.gains.kp: [1.0, 2.0]\nseeds: 3\n",
+        "grid.yaml",
+    )
+    .unwrap();
+    assert_eq!(grid.combine, Combine::Grid);
+    assert_eq!(grid.run_count, 3 * 2 * 3);
+    assert_eq!(grid.axes[2].key, "track.seed");
+    let mut seen = std::collections::BTreeSet::new();
+    for i in 0..grid.run_count {
+        let point: Vec<String> = grid
+            .point(i)
+            .iter()
+            .map(|(_, v)| serde_yaml::to_string(v).unwrap())
+            .collect();
+        assert!(seen.insert(point), "run {i} repeats a combination");
+    }
+    let last = grid.point(grid.run_count - 1);
+    assert_eq!(last[0].1, &Value::from(50));
+    assert_eq!(last[1].1, &Value::from(2.0));
+    assert_eq!(last[2].1, &Value::from(3));
+    assert_eq!(
+        grid.point(1)[2].1,
+        &Value::from(2),
+        "the last axis varies fastest"
+    );
+
+    let zip = SweepSpec::parse(
+        "base: paper\ncombine: zip\naxes:\n  track.speed: [10.0, 20.0, 30.0]\n  track.seed: {from: 5, to: 7, step: 1}\n",
+        "zip.yaml",
+    )
+    .unwrap();
+    assert_eq!(zip.run_count, 3);
+    assert_eq!(zip.point(2)[0].1, &Value::from(30.0));
+    assert_eq!(zip.point(2)[1].1, &Value::from(7));
+}
+
+/// Every figure of every run of `wagon simulate --json` of a scenario file, by column name.
+fn simulate_figures(scenario: &Path) -> BTreeMap<String, Option<f64>> {
+    let out = check(
+        Command::new(wagon())
+            .args(["simulate", scenario.to_str().unwrap(), "--json"])
+            .output()
+            .unwrap(),
+        "wagon simulate",
+    );
+    let doc: Json = serde_json::from_str(&out).unwrap();
+    let mut figures = BTreeMap::new();
+    for run in doc["runs"].as_array().unwrap() {
+        for (body, values) in run["bodies"].as_object().unwrap() {
+            for (key, value) in values.as_object().unwrap() {
+                if value.is_number() || value.is_null() {
+                    let name = format!("{}.{body}.{key}", run["name"].as_str().unwrap());
+                    figures.insert(name, value.as_f64());
+                }
+            }
+        }
+    }
+    figures
+}
+
+#[test]
+fn rows_are_the_figures_of_separate_simulate_runs() {
+    let dir = temp_dir("sweep_rows");
+    let base = paper_random_base(&dir);
+    let spec = write_spec(
+        &dir,
+        "base: base.yaml\naxes:\n  track.speed: [20.0, 40.0]\nseeds: 2\n",
+    );
+    let out = dir.join("out");
+    let json = check(
+        sweep(&[
+            spec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+            "--jobs",
+            "2",
+        ]),
+        "wagon sweep",
+    );
+    let summary: Json = serde_json::from_str(&json).unwrap();
+    assert_eq!(summary["runs"], 4);
+    assert_eq!(summary["failed"], 0);
+    assert_eq!(summary["jobs"], 2);
+    let (header, rows) = table(&out.join("runs.csv"));
+    assert_eq!(
+        &header[..4],
+        ["index", "track.speed", "track.seed", "status"]
+    );
+    assert_eq!(rows.len(), 4);
+    let base_text = std::fs::read_to_string(&base).unwrap();
+    for (index, row) in &rows {
+        assert_eq!(row[3], "ok", "run {index}");
+        let speed: f64 = row[1].parse().unwrap();
+        let seed: u64 = row[2].parse().unwrap();
+        assert_eq!((speed, seed), ([20.0, 40.0][index / 2], [1, 2][index % 2]));
+        // The same scenario written by hand, run alone.
+        let mut tree: Value = serde_yaml::from_str(&base_text).unwrap();
+        tree["track"]["speed"] = Value::from(speed);
+        tree["track"]["seed"] = Value::from(seed);
+        let alone = dir.join(format!("alone_{index}.yaml"));
+        std::fs::write(&alone, serde_yaml::to_string(&tree).unwrap()).unwrap();
+        let expected = simulate_figures(&alone);
+        assert_eq!(expected.len(), header.len() - 4, "one column per figure");
+        for (name, value) in header[4..].iter().zip(&row[4..]) {
+            let got = (!value.is_empty()).then(|| value.parse::<f64>().unwrap());
+            assert_eq!(got, expected[name], "run {index}, {name}");
+        }
+    }
+    // Two speeds and two seeds: each value's mean is over the other axis's two runs.
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let lines: Vec<Vec<String>> = summary
+        .lines()
+        .map(launch_scripts::sweep::table::split)
+        .collect();
+    assert_eq!(lines.len(), 1 + 4);
+    let column = lines[0]
+        .iter()
+        .position(|c| c == "pid.coach.wb_rms.mean")
+        .unwrap();
+    let wb = |i: usize| -> f64 {
+        let c = header.iter().position(|c| c == "pid.coach.wb_rms").unwrap();
+        rows[&i][c].parse().unwrap()
+    };
+    let mean: f64 = lines[1][column].parse().unwrap();
+    assert_eq!(
+        (lines[1][0].as_str(), lines[1][1].as_str()),
+        ("track.speed", "20.0")
+    );
+    assert_eq!(mean, (wb(0) + wb(1)) / 2.0);
+    assert!(
+        std::fs::read_to_string(out.join("spec.sha256"))
+            .unwrap()
+            .trim()
+            .len()
+            == 64
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("spec.yaml")).unwrap(),
+        std::fs::read_to_string(&spec).unwrap()
+    );
+}
+
+#[test]
+fn bad_inputs_are_refused_before_any_run() {
+    let dir = temp_dir("sweep_bad");
+    paper_random_base(&dir);
+    let out = dir.join("out");
+    for (spec, needle) in [
+        (
+            "base: base.yaml\naxes: {track.sped: [1.0]}\n",
+            "`track.sped`",
+        ),
+        (
+            "base: base.yaml\naxes: {wagon.coach_mas: [1.0]}\n",
+            "`wagon.coach_mas`",
+        ),
+        (
+            "base: base.yaml\naxes: {track.speed: []}\n",
+            "the list of values is empty",
+        ),
+        (
+            "base: base.yaml\naxes: {track.speed: {from: 50, to: 10, step: 10}}\n",
+            "the range is empty",
+        ),
+        (
+            "base: base.yaml\naxes: {track.speed: {from: 10, to: 50, step: 0}}\n",
+            "`step` must be > 0",
+        ),
+        (
+            "base: base.yaml\naxes: {track.seed: [one]}\n",
+            "axis `track.seed` = one",
+        ),
+        (
+            "base: base.yaml\naxes: {track.psd.class: [4, 9]}\n",
+            "axis `track.psd.class` = 9",
+        ),
+        (
+            "base: base.yaml\ncombine: zip\naxes: {track.speed: [10.0, 20.0], track.seed: [1]}\n",
+            "zipped axes",
+        ),
+        (
+            "base: base.yaml\naxes: {runs.lqg.controller.gains.kp: [1.0]}\n",
+            "no element `lqg`",
+        ),
+        (
+            "base: nowhere.yaml\naxes: {track.speed: [1.0]}\n",
+            "nowhere.yaml",
+        ),
+    ] {
+        let spec_path = write_spec(&dir, spec);
+        let result = sweep(&[spec_path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&result.stderr);
+        assert!(!result.status.success(), "{spec}: accepted");
+        assert!(
+            err.contains(needle) && err.contains("spec.yaml"),
+            "{spec}: {err}"
+        );
+        assert!(!out.exists(), "{spec}: a run started");
+    }
+    // An existing directory: refused without --resume, and with it when another spec wrote it.
+    let first = write_spec(&dir, "base: base.yaml\naxes: {track.speed: [20.0]}\n");
+    check(
+        sweep(&[first.to_str().unwrap(), "--out", out.to_str().unwrap()]),
+        "first sweep",
+    );
+    let again = sweep(&[first.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(!again.status.success() && err.contains("--resume"), "{err}");
+    let other = dir.join("other.yaml");
+    std::fs::write(&other, "base: base.yaml\naxes: {track.speed: [30.0]}\n").unwrap();
+    let resumed = sweep(&[
+        other.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--resume",
+    ]);
+    let err = String::from_utf8_lossy(&resumed.stderr);
+    assert!(!resumed.status.success(), "another spec resumed");
+    assert!(
+        err.contains("another sweep")
+            && err.contains("other.yaml")
+            && err.contains("out/spec.yaml"),
+        "{err}"
+    );
+}
+
+#[test]
+fn resume_runs_each_missing_index_once_with_the_same_figures() {
+    let dir = temp_dir("sweep_resume");
+    paper_random_base(&dir);
+    let spec = write_spec(
+        &dir,
+        "base: base.yaml\naxes:\n  track.speed: [20.0, 30.0, 40.0]\nseeds: 2\n",
+    );
+    let out = dir.join("out");
+    let args = [
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--jobs",
+        "2",
+    ];
+    check(sweep(&args), "wagon sweep");
+    let runs = out.join("runs.csv");
+    let (_, complete) = table(&runs);
+    assert_eq!(complete.len(), 6);
+    let original = std::fs::read_to_string(&runs).unwrap();
+    let lines: Vec<&str> = original.lines().collect();
+
+    // Two rows lost, then the last row torn in the middle (a SIGKILL while writing it).
+    let mut damaged = format!("{}\n", lines[0]);
+    for line in &lines[1..lines.len() - 1] {
+        let index: usize = line.split(',').next().unwrap().parse().unwrap();
+        if index != 1 && index != 4 {
+            damaged += &format!("{line}\n");
+        }
+    }
+    let last = lines[lines.len() - 1];
+    damaged += &last[..last.len() / 2];
+    std::fs::write(&runs, &damaged).unwrap();
+    let mut resume_args = args.to_vec();
+    resume_args.push("--resume");
+    resume_args.push("--json");
+    let json = check(sweep(&resume_args), "wagon sweep --resume");
+    let summary: Json = serde_json::from_str(&json).unwrap();
+    assert_eq!(summary["already_done"], 3);
+    assert_eq!(summary["run_now"], 3);
+    assert_eq!(summary["dropped_partial_line"], true);
+    let (_, resumed) = table(&runs);
+    assert_eq!(resumed, complete, "every index once, the same figures");
+
+    // Nothing missing: a second resume runs nothing and keeps the table.
+    let json = check(sweep(&resume_args), "wagon sweep --resume again");
+    let summary: Json = serde_json::from_str(&json).unwrap();
+    assert_eq!(summary["run_now"], 0);
+    assert_eq!(table(&runs).1, complete);
+}
+
+#[test]
+fn a_failing_run_is_a_row_with_its_error() {
+    let dir = temp_dir("sweep_failing");
+    paper_random_base(&dir);
+    // On the physical coupling the paper's gains destabilise the loop (docs/DESIGN.md).
+    let spec = write_spec(
+        &dir,
+        "base: base.yaml\naxes:\n  runs.pid.coupling: [paper, physical]\n",
+    );
+    let out = dir.join("out");
+    let json = check(
+        sweep(&[
+            spec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ]),
+        "wagon sweep",
+    );
+    let summary: Json = serde_json::from_str(&json).unwrap();
+    assert_eq!(
+        (summary["runs"].as_u64(), summary["failed"].as_u64()),
+        (Some(2), Some(1))
+    );
+    let (header, rows) = table(&out.join("runs.csv"));
+    assert_eq!(rows[&0][2], "ok");
+    let status = &rows[&1][2];
+    assert!(
+        status.contains("unstable") && status.contains("`pid`"),
+        "{status}"
+    );
+    // The unstable run has no figures; the passive run of the same point has its own, the
+    // same as in the point that did not fail.
+    for (i, name) in header.iter().enumerate().skip(3) {
+        if name.starts_with("pid.") {
+            assert!(rows[&1][i].is_empty(), "{name} = {:?}", rows[&1][i]);
+        } else {
+            assert_eq!(rows[&1][i], rows[&0][i], "{name}");
+        }
+    }
+    assert!(!rows[&1][header
+        .iter()
+        .position(|c| c == "passive.coach.wb_rms")
+        .unwrap()]
+    .is_empty());
+}
