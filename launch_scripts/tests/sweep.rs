@@ -338,10 +338,10 @@ fn resume_runs_each_missing_index_once_with_the_same_figures() {
 fn a_failing_run_is_a_row_with_its_error() {
     let dir = temp_dir("sweep_failing");
     paper_random_base(&dir);
-    // On the physical coupling the paper's gains destabilise the loop (docs/DESIGN.md).
+    // Kp far above the ultimate gain of the paper coupling (`wagon tune`: Ku ≈ 448).
     let spec = write_spec(
         &dir,
-        "base: base.yaml\naxes:\n  runs.pid.coupling: [paper, physical]\n",
+        "base: base.yaml\naxes:\n  runs.pid.controller.gains.kp: [269.4, 100000.0]\n",
     );
     let out = dir.join("out");
     let json = check(
