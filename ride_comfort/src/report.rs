@@ -704,8 +704,8 @@ mod tests {
     /// The sweep's column names are these keys: each must be the figure's own field, in order.
     #[test]
     fn body_figure_keys_are_the_field_names_in_value_order() {
-        let fs = 100.0;
-        let x: Vec<f64> = (0..1000).map(|i| (i as f64 * 0.01).sin()).collect();
+        let fs = 1000.0;
+        let x: Vec<f64> = (0..6000).map(|i| (i as f64 * 0.01).sin()).collect();
         let f = BodyFigures::from_series(&x, &x, &x, fs, 0.0, 0.02).unwrap();
         let json = serde_json::to_value(&f).unwrap();
         let values = f.values();
