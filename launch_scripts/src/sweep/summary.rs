@@ -69,14 +69,17 @@ pub fn write_summary(
         header.push(field(&format!("{f}.mean")));
         header.push(field(&format!("{f}.p95")));
     }
-    let mut text = header.join(",") + "\n";
-    let points: Vec<Vec<usize>> = run_index.iter().map(|&i| spec.value_indices(i)).collect();
+    let write_error = |e: std::io::Error| format!("cannot write {}: {e}", out.display());
+    let mut text = std::io::BufWriter::new(std::fs::File::create(out).map_err(write_error)?);
+    writeln!(text, "{}", header.join(",")).map_err(write_error)?;
     let mut group = Vec::new();
     for (a, axis) in spec.axes.iter().enumerate() {
-        for (v, value) in axis.values.iter().enumerate() {
-            let rows: Vec<usize> = (0..run_index.len())
-                .filter(|&r| points[r][a] == v)
-                .collect();
+        // The rows of each value of this axis, in one pass over the rows.
+        let mut groups: Vec<Vec<usize>> = vec![Vec::new(); axis.values.len()];
+        for (r, &index) in run_index.iter().enumerate() {
+            groups[spec.value_indices(index)[a]].push(r);
+        }
+        for (value, rows) in axis.values.iter().zip(&groups) {
             let failed = rows.iter().filter(|&&r| !ok[r]).count();
             let mut line = vec![
                 field(&axis.key),
@@ -92,12 +95,10 @@ pub fn write_summary(
                 line.push(number(mean));
                 line.push(number(quantile(&mut group, 0.95)));
             }
-            text += &(line.join(",") + "\n");
+            writeln!(text, "{}", line.join(",")).map_err(write_error)?;
         }
     }
-    std::fs::File::create(out)
-        .and_then(|mut f| f.write_all(text.as_bytes()))
-        .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    text.flush().map_err(write_error)?;
     Ok(Tally {
         runs: run_index.len(),
         failed: ok.iter().filter(|&&o| !o).count(),
