@@ -50,7 +50,7 @@ pub struct RosPackage {
 /// The `package.xml` maintainer; format 3 requires one with an e-mail address.
 const MAINTAINER: (&str, &str) = ("wagon maintainers", "maintainers@wagon.invalid");
 
-/// `launch_scripts/launch/` and `launch_scripts/scenarios/`, as `wagon install` puts them under
+/// `launch_scripts/launch/`, `scenarios/` and `sweeps/`, as `wagon install` puts them under
 /// `share/launch_scripts/` (a test checks that the list is the directories' contents).
 pub const LAUNCH_SCRIPTS_SHARE: &[ShareFile] = &[
     ShareFile {
@@ -66,6 +66,10 @@ pub const LAUNCH_SCRIPTS_SHARE: &[ShareFile] = &[
         contents: include_str!("../scenarios/paper.yaml"),
     },
     ShareFile {
+        path: "scenarios/paper_random.yaml",
+        contents: include_str!("../scenarios/paper_random.yaml"),
+    },
+    ShareFile {
         path: "scenarios/physical.yaml",
         contents: include_str!("../scenarios/physical.yaml"),
     },
@@ -76,6 +80,10 @@ pub const LAUNCH_SCRIPTS_SHARE: &[ShareFile] = &[
     ShareFile {
         path: "scenarios/two_bogie_random.yaml",
         contents: include_str!("../scenarios/two_bogie_random.yaml"),
+    },
+    ShareFile {
+        path: "sweeps/paper_random_speed.yaml",
+        contents: include_str!("../sweeps/paper_random_speed.yaml"),
     },
 ];
 
@@ -96,9 +104,9 @@ pub fn packages() -> Vec<RosPackage> {
         node(&PID_CONTROLLER_INTERFACE),
         RosPackage {
             name: "launch_scripts",
-            description: "The `wagon` command (simulate, run, tune, comfort, frf of the railway \
-                          coach), the launch file of the three nodes, its params file and the \
-                          scenarios.",
+            description: "The `wagon` command (simulate, run, sweep, tune, comfort, frf of the \
+                          railway coach), the launch file of the three nodes, its params file, \
+                          the scenarios and the example sweeps.",
             executables: &["wagon"],
             on_path: &["wagon"],
             depends: vec![

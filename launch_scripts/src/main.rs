@@ -155,6 +155,10 @@ enum Command {
     /// the scenarios as ament packages under a prefix, for `ros2 run`, `ros2 pkg` and `ros2
     /// launch`; source PREFIX/setup.sh to use them.
     Install(launch_scripts::install::InstallArgs),
+    /// Run a scenario over axes of its keys (lists, ranges, seeds; a grid or zipped) in process
+    /// on every core: one row per run in DIR/runs.csv (the axis values, ok or the error, every
+    /// figure per position), the mean and p95 per axis value in DIR/summary.csv.
+    Sweep(launch_scripts::sweep::SweepArgs),
 }
 
 fn parse_on_divergence(s: &str) -> std::result::Result<OnDivergence, String> {
@@ -232,6 +236,9 @@ fn main() -> ExitCode {
         Command::Install(args) => launch_scripts::install::run(&args)
             .map(|out| print!("{out}"))
             .map_err(Into::into),
+        Command::Sweep(args) => launch_scripts::sweep::run(&args)
+            .map(|out| print!("{out}"))
+            .map_err(|e| e as Box<dyn std::error::Error>),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -30,10 +30,10 @@ fn files_under(root: &Path) -> BTreeSet<String> {
 }
 
 #[test]
-fn every_launch_and_scenario_file_is_installed_as_it_is() {
+fn every_launch_scenario_and_sweep_file_is_installed_as_it_is() {
     let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut in_repo = BTreeSet::new();
-    for dir in ["launch", "scenarios"] {
+    for dir in ["launch", "scenarios", "sweeps"] {
         for file in files_under(&manifest.join(dir)) {
             in_repo.insert(format!("{dir}/{file}"));
         }

@@ -14,6 +14,7 @@ pub use scenario::{
 };
 pub use simulate::{
     document, figures, simulate_two_bogie, table, write_csv, TwoBogieTrace, ACTUATOR_NAMES,
+    FLOOR_FIGURES,
 };
 pub use tune::{
     tune_skyhook, SkyhookTuning, GAIN_TOLERANCE, MAX_SKYHOOK_DAMPING, MIN_SKYHOOK_DAMPING,

@@ -5,6 +5,7 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
 
+pub use ride_comfort::report::FLOOR_FIGURES;
 use ride_comfort::report::{figures_json, floor_table, improvements_json};
 use ride_comfort::ComfortError;
 use serde_json::{json, Map, Value};

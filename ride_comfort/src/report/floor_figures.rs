@@ -10,6 +10,16 @@ use super::{
 };
 use crate::{peak_abs, rms, sperling_wz, weighted_rms, ComfortError, Weighting};
 
+/// The figures of a floor position, in the order of [`FloorFigures::values`]: each as (key of
+/// the JSON documents and the sweep's columns, row label of the tables).
+pub const FLOOR_FIGURES: [(&str, &str); 5] = [
+    ("peak_acceleration", PEAK_ACCELERATION_ROW),
+    ("rms_acceleration", RMS_ACCELERATION_ROW),
+    ("wk_rms", WK_RMS_ROW),
+    ("wb_rms", WB_RMS_ROW),
+    ("sperling_wz", SPERLING_ROW),
+];
+
 /// Comfort figures of one floor point, from its accelerometer samples.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FloorFigures {
@@ -38,14 +48,14 @@ impl FloorFigures {
         })
     }
 
-    /// The figures as (row label, value), in table order.
-    pub fn rows(&self) -> [(&'static str, f64); 5] {
+    /// The figures in the order of [`FLOOR_FIGURES`].
+    pub fn values(&self) -> [f64; 5] {
         [
-            (PEAK_ACCELERATION_ROW, self.peak_acceleration),
-            (RMS_ACCELERATION_ROW, self.rms),
-            (WK_RMS_ROW, self.wk_rms),
-            (WB_RMS_ROW, self.wb_rms),
-            (SPERLING_ROW, self.sperling_wz),
+            self.peak_acceleration,
+            self.rms,
+            self.wk_rms,
+            self.wb_rms,
+            self.sperling_wz,
         ]
     }
 }
@@ -92,13 +102,12 @@ pub fn floor_table(
         .enumerate()
         .map(|(point, name)| TableSection {
             name: format!("floor, {name}"),
-            rows: FloorFigures::default()
-                .rows()
+            rows: FLOOR_FIGURES
                 .iter()
                 .enumerate()
-                .map(|(i, (label, _))| TableRow {
+                .map(|(i, (_, label))| TableRow {
                     label: (*label).to_owned(),
-                    values: figures.iter().map(|f| f.floor[point].rows()[i].1).collect(),
+                    values: figures.iter().map(|f| f.floor[point].values()[i]).collect(),
                 })
                 .collect(),
             notes: Vec::new(),
@@ -173,16 +182,11 @@ fn floors_json(floor_points: &[&str; 3], f: &TwoBogieFigures) -> Map<String, Val
         .iter()
         .zip(&f.floor)
         .map(|(name, figures)| {
-            let rows: Map<String, Value> = [
-                ("peak_acceleration", figures.peak_acceleration),
-                ("rms_acceleration", figures.rms),
-                ("wk_rms", figures.wk_rms),
-                ("wb_rms", figures.wb_rms),
-                ("sperling_wz", figures.sperling_wz),
-            ]
-            .into_iter()
-            .map(|(key, v)| (key.to_owned(), json!(v)))
-            .collect();
+            let rows: Map<String, Value> = FLOOR_FIGURES
+                .iter()
+                .zip(figures.values())
+                .map(|((key, _), v)| ((*key).to_owned(), json!(v)))
+                .collect();
             ((*name).to_owned(), rows.into())
         })
         .collect()
