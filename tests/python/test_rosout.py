@@ -95,12 +95,12 @@ def test_rosout_has_the_plants_lines_and_the_console_is_rcls(peer, tmp_path):
     named = [CONSOLE_LINE.match(line).group(2) for line in plant_console]
     assert any("lockstep stepping" in line for line in plant_console), plant_console
     assert any(name == WAGON_PLANT for name in named), named
-    # Normal operation: no RustDDS warning (its datagram-size warning is at debug, vendor patch 8).
-    # Participant shut-down still logs RustDDS errors (leave_multicast_group, "Cannot remove
-    # Writer"), which are not checked here.
+    # Normal operation, exit included: no line of the DDS stack at the default level (RustDDS's
+    # datagram-size warning is at debug, vendor patch 8; its shut-down errors are gone, patch 9;
+    # ros2-client's "ROS_DISTRO is not set" is at debug, wagon_ros::ros_log).
     for node in [plant, track, pid]:
-        dds = [line for line in console_lines(node) if "[rustdds" in line and not line.startswith("[ERROR]")]
-        assert not dds, node.output()
+        libraries = [line for line in console_lines(node) if "[rustdds" in line or "[ros2_client" in line]
+        assert not libraries, node.output()
     assert any(line.startswith("[INFO]") for line in console_lines(track)), track.output()
     pid_console = console_lines(pid)
     assert not [line for line in pid_console if not line.startswith(("[WARN]", "[ERROR]"))], pid_console

@@ -51,6 +51,26 @@ pub const NODE_LEVEL: Severity = Severity::Info;
 /// controller, the track and the comfort indices).
 const NODE_CRATE_PREFIXES: [&str; 4] = ["wagon_", "pid_controller", "track_input", "ride_comfort"];
 
+/// Library warnings that report no fault in these nodes, logged at debug instead: ros2-client
+/// warns whenever `ROS_DISTRO` is unset, which is the normal case for a node started outside a
+/// sourced ROS installation (`wagon run`, the tests); a set but other `ROS_DISTRO` still warns.
+/// Each entry: the `log` target and the start of the message.
+const BENIGN_WARNINGS: [(&str, &str); 1] =
+    [("ros2_client::distributions", "ROS_DISTRO is not set")];
+
+/// The level a record is shown at: its own, or debug for a [`BENIGN_WARNINGS`] line.
+fn shown_level(target: &str, level: Level, message: &str) -> Level {
+    let benign = level == Level::Warn
+        && BENIGN_WARNINGS
+            .iter()
+            .any(|(t, start)| *t == target && message.starts_with(start));
+    if benign {
+        Level::Debug
+    } else {
+        level
+    }
+}
+
 /// An rcl severity, with its number in `rcl_interfaces/msg/Log`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Severity {
@@ -379,7 +399,18 @@ impl log::Log for RosLogger {
             Err(_) => (Cow::Borrowed("?"), None),
         };
         let message = record.args().to_string();
-        let severity = Severity::of(record.level());
+        let level = shown_level(record.target(), record.level(), &message);
+        if level != record.level()
+            && !self.enabled(
+                &Metadata::builder()
+                    .level(level)
+                    .target(record.target())
+                    .build(),
+            )
+        {
+            return;
+        }
+        let severity = Severity::of(level);
         let line = Line {
             severity,
             name: if own { &name } else { record.target() },
@@ -463,6 +494,19 @@ mod tests {
 
     const NODE: &str = "wagon_plant_node::run";
     const DDS: &str = "rustdds::network::udp_sender";
+
+    #[test]
+    fn an_unset_ros_distro_is_debug_and_a_mismatch_still_warns() {
+        let target = "ros2_client::distributions";
+        let unset = "ROS_DISTRO is not set; ros2-client was built for 'kilted'.";
+        let other = "ROS_DISTRO='humble' but ros2-client was built for 'kilted'.";
+        assert_eq!(shown_level(target, Level::Warn, unset), Level::Debug);
+        assert_eq!(shown_level(target, Level::Warn, other), Level::Warn);
+        assert_eq!(shown_level(DDS, Level::Warn, unset), Level::Warn);
+        let default = filter("", None);
+        assert!(!default.enabled(&meta(Level::Debug, target)));
+        assert!(default.enabled(&meta(Level::Warn, target)));
+    }
 
     #[test]
     fn default_filter_is_info_for_the_node_and_warn_for_libraries() {
