@@ -50,41 +50,27 @@ pub struct RosPackage {
 /// The `package.xml` maintainer; format 3 requires one with an e-mail address.
 const MAINTAINER: (&str, &str) = ("wagon maintainers", "maintainers@wagon.invalid");
 
+/// A [`ShareFile`] of `launch_scripts/PATH`, built in.
+macro_rules! share_file {
+    ($path:literal) => {
+        ShareFile {
+            path: $path,
+            contents: include_str!(concat!("../", $path)),
+        }
+    };
+}
+
 /// `launch_scripts/launch/`, `scenarios/` and `sweeps/`, as `wagon install` puts them under
 /// `share/launch_scripts/` (a test checks that the list is the directories' contents).
 pub const LAUNCH_SCRIPTS_SHARE: &[ShareFile] = &[
-    ShareFile {
-        path: "launch/wagon.launch.py",
-        contents: include_str!("../launch/wagon.launch.py"),
-    },
-    ShareFile {
-        path: "launch/wagon_paper_pid.params.yaml",
-        contents: include_str!("../launch/wagon_paper_pid.params.yaml"),
-    },
-    ShareFile {
-        path: "scenarios/paper.yaml",
-        contents: include_str!("../scenarios/paper.yaml"),
-    },
-    ShareFile {
-        path: "scenarios/paper_random.yaml",
-        contents: include_str!("../scenarios/paper_random.yaml"),
-    },
-    ShareFile {
-        path: "scenarios/physical.yaml",
-        contents: include_str!("../scenarios/physical.yaml"),
-    },
-    ShareFile {
-        path: "scenarios/two_bogie_bump.yaml",
-        contents: include_str!("../scenarios/two_bogie_bump.yaml"),
-    },
-    ShareFile {
-        path: "scenarios/two_bogie_random.yaml",
-        contents: include_str!("../scenarios/two_bogie_random.yaml"),
-    },
-    ShareFile {
-        path: "sweeps/paper_random_speed.yaml",
-        contents: include_str!("../sweeps/paper_random_speed.yaml"),
-    },
+    share_file!("launch/wagon.launch.py"),
+    share_file!("launch/wagon_paper_pid.params.yaml"),
+    share_file!("scenarios/paper.yaml"),
+    share_file!("scenarios/paper_random.yaml"),
+    share_file!("scenarios/physical.yaml"),
+    share_file!("scenarios/two_bogie_bump.yaml"),
+    share_file!("scenarios/two_bogie_random.yaml"),
+    share_file!("sweeps/paper_random_speed.yaml"),
 ];
 
 /// The packages `wagon install` writes: one per node (named as the node and its executable), the

@@ -29,6 +29,18 @@ fn files_under(root: &Path) -> BTreeSet<String> {
     found
 }
 
+/// `wagon install --prefix PREFIX`, which must succeed; what it printed.
+fn install(prefix: &Path) -> String {
+    check(
+        Command::new(wagon())
+            .args(["install", "--prefix"])
+            .arg(prefix)
+            .output()
+            .unwrap(),
+        "wagon install",
+    )
+}
+
 #[test]
 fn every_launch_scenario_and_sweep_file_is_installed_as_it_is() {
     let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -48,14 +60,7 @@ fn every_launch_scenario_and_sweep_file_is_installed_as_it_is() {
     );
 
     let prefix = temp_dir("install_share");
-    check(
-        Command::new(wagon())
-            .args(["install", "--prefix"])
-            .arg(&prefix)
-            .output()
-            .unwrap(),
-        "wagon install",
-    );
+    install(&prefix);
     for file in &in_repo {
         let installed = prefix.join("share/launch_scripts").join(file);
         assert_eq!(
@@ -70,19 +75,9 @@ fn every_launch_scenario_and_sweep_file_is_installed_as_it_is() {
 #[test]
 fn every_package_has_its_index_marker_manifest_and_executables() {
     let prefix = temp_dir("install_layout");
-    let run = || {
-        check(
-            Command::new(wagon())
-                .args(["install", "--prefix"])
-                .arg(&prefix)
-                .output()
-                .unwrap(),
-            "wagon install",
-        )
-    };
-    run();
+    install(&prefix);
     // A second install over the first replaces it (and the links in bin/).
-    let said = run();
+    let said = install(&prefix);
     assert!(said.contains("setup.sh"), "{said}");
     for package in packages() {
         let marker = prefix

@@ -376,6 +376,21 @@ fn tune_finds_a_skyhook_gain_better_than_passive_and_its_neighbours() {
     }
 }
 
+/// `wagon simulate --json --bag DIR` of [`quick_random_scenario`], DIR a fresh `name`: the JSON
+/// document and DIR.
+fn simulated_with_bags(name: &str) -> (Value, std::path::PathBuf) {
+    let scenario = quick_random_scenario();
+    let dir = temp_dir(name);
+    let simulated = json_of(&[
+        "simulate",
+        scenario.to_str().unwrap(),
+        "--json",
+        "--bag",
+        dir.to_str().unwrap(),
+    ]);
+    (simulated, dir)
+}
+
 /// `wagon simulate TWO_BOGIE --bag DIR` writes each run as a bag of the coach's topics, one
 /// message per step on each (the force commands only for a controlled run) and `/ride/comfort`
 /// once per whole sim second reached; its centre-floor accelerometer is the in-process run's, sample for
@@ -385,16 +400,7 @@ fn the_bag_of_a_two_bogie_run_holds_the_run() {
     use wagon_msgs::two_bogie::{
         ACTUATOR_FORCE_COMMANDS, CAR_BODY_ACCELEROMETERS, TWO_BOGIE_TOPICS,
     };
-    let scenario = quick_random_scenario();
-    let scenario = scenario.to_str().unwrap();
-    let dir = temp_dir("two_bogie_bag");
-    let simulated = json_of(&[
-        "simulate",
-        scenario,
-        "--json",
-        "--bag",
-        dir.to_str().unwrap(),
-    ]);
+    let (simulated, dir) = simulated_with_bags("two_bogie_bag");
     for run in simulated["runs"].as_array().unwrap() {
         let name = run["name"].as_str().unwrap();
         let bag_path = dir.join(name).join("bag");
@@ -449,16 +455,7 @@ fn the_bag_of_a_two_bogie_run_holds_the_run() {
 /// the model, naming it.
 #[test]
 fn wagon_bag_analyze_of_two_bogie_bags_gives_the_simulated_figures() {
-    let scenario = quick_random_scenario();
-    let scenario = scenario.to_str().unwrap();
-    let dir = temp_dir("two_bogie_analyze");
-    let simulated = json_of(&[
-        "simulate",
-        scenario,
-        "--json",
-        "--bag",
-        dir.to_str().unwrap(),
-    ]);
+    let (simulated, dir) = simulated_with_bags("two_bogie_analyze");
     let runs = simulated["runs"].as_array().unwrap();
     let (first, last) = (&runs[0], runs.last().unwrap());
     let bag = |run: &Value| {
