@@ -4,12 +4,14 @@
 //! `wagon simulate` composes the plant, the track and the controller directly in one process, in
 //! the same order as the nodes do over DDS in lockstep (see [`simulate`]), so that the two give the
 //! same samples. A `model: two_bogie` scenario runs in process only, through [`two_bogie`].
-//! [`sweep`] runs a scenario over axes of its keys on every core.
+//! [`sweep`] runs a scenario over axes of its keys on every core; [`optimize`] searches its
+//! parameters for the most comfortable ride over seeded tracks.
 
 pub mod comfort;
 pub mod frf;
 pub mod golden_section;
 pub mod install;
+pub mod optimize;
 pub mod run;
 pub mod scenario;
 pub mod simulate;

@@ -159,6 +159,11 @@ enum Command {
     /// on every core: one row per run in DIR/runs.csv (the axis values, ok or the error, every
     /// figure per position), the mean and p95 per axis value in DIR/summary.csv.
     Sweep(launch_scripts::sweep::SweepArgs),
+    /// Find the values of a run's parameters (gains, any scenario key) that minimise the mean of
+    /// one of its figures (default: the Wb-weighted floor RMS) over seeded random tracks, by
+    /// Nelder–Mead with limits as penalties; prints them against the base scenario's runs and
+    /// writes the tuned scenario.
+    Optimize(launch_scripts::optimize::OptimizeArgs),
 }
 
 fn parse_on_divergence(s: &str) -> std::result::Result<OnDivergence, String> {
@@ -237,6 +242,9 @@ fn main() -> ExitCode {
             .map(|out| print!("{out}"))
             .map_err(Into::into),
         Command::Sweep(args) => launch_scripts::sweep::run(&args)
+            .map(|out| print!("{out}"))
+            .map_err(|e| e as Box<dyn std::error::Error>),
+        Command::Optimize(args) => launch_scripts::optimize::run(&args)
             .map(|out| print!("{out}"))
             .map_err(|e| e as Box<dyn std::error::Error>),
     };

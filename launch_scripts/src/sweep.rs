@@ -1,13 +1,16 @@
 //! `wagon sweep SPEC.yaml --out DIR`: a base scenario run over the axes of a spec, in process on
-//! every core (rayon), one row per run streamed to `DIR/runs.csv`, the mean and p95 per axis value
-//! in `DIR/summary.csv`; `--resume` runs only the missing rows of a directory of the same spec.
+//! every core (rayon), one row per run streamed to `DIR/runs.csv` (and, once done, the same table
+//! typed in `DIR/runs.parquet`), the mean and p95 per axis value in `DIR/summary.csv`; `--resume`
+//! runs only the missing rows of a directory of the same spec.
 //!
 //! The spec ([`spec`]), the dotted keys ([`overrides`]), the base scenario and one run
-//! ([`base`]), the table ([`table`]) and the summary ([`summary`]) are modules of their own; this
+//! ([`base`]), the table ([`table`], [`parquet_table`]) and the summary ([`summary`]) are modules
+//! of their own; this
 //! file holds the directory, the hash and the parallel loop.
 
 pub mod base;
 pub mod overrides;
+pub mod parquet_table;
 pub mod spec;
 pub mod summary;
 pub mod table;
@@ -48,6 +51,7 @@ pub struct SweepArgs {
 
 /// The files of a sweep directory.
 pub const RUNS_FILE: &str = "runs.csv";
+pub const RUNS_PARQUET_FILE: &str = "runs.parquet";
 pub const SUMMARY_FILE: &str = "summary.csv";
 pub const SPEC_COPY_FILE: &str = "spec.yaml";
 pub const BASE_COPY_FILE: &str = "base_scenario.yaml";
@@ -139,6 +143,12 @@ pub fn run(args: &SweepArgs) -> Result<String> {
     bar.finish_and_clear();
 
     let tally = summary::write_summary(&spec, &runs_path, &figures, &args.out.join(SUMMARY_FILE))?;
+    let mut kinds = vec![parquet_table::Kind::Int64];
+    kinds.extend(spec.axes.iter().map(parquet_table::axis_kind));
+    kinds.push(parquet_table::Kind::Text);
+    kinds.extend(figures.iter().map(|_| parquet_table::Kind::Figure));
+    let parquet_path = args.out.join(RUNS_PARQUET_FILE);
+    parquet_table::write_runs_parquet(&runs_path, &kinds, &parquet_path)?;
     let outcome = SweepOutcome {
         runs: tally.runs,
         already_done: finished.count,
@@ -165,12 +175,13 @@ pub fn run(args: &SweepArgs) -> Result<String> {
             "jobs": outcome.jobs,
             "wall_time_s": elapsed,
             "runs_csv": runs_path,
+            "runs_parquet": parquet_path,
             "summary_csv": args.out.join(SUMMARY_FILE),
         });
         return Ok(serde_json::to_string_pretty(&value)? + "\n");
     }
     Ok(format!(
-        "wagon sweep: {} runs of {} ({} axes, {}): {} already done, {} run now on {} threads in {:.1} s; {} failed\n  {}\n  {}\n",
+        "wagon sweep: {} runs of {} ({} axes, {}): {} already done, {} run now on {} threads in {:.1} s; {} failed\n  {}\n  {}\n  {}\n",
         outcome.runs,
         base.origin,
         spec.axes.len(),
@@ -181,6 +192,7 @@ pub fn run(args: &SweepArgs) -> Result<String> {
         elapsed,
         outcome.failed,
         runs_path.display(),
+        parquet_path.display(),
         args.out.join(SUMMARY_FILE).display()
     ))
 }

@@ -59,6 +59,41 @@ impl BaseScenario {
         })
     }
 
+    /// The base scenario with its run `name` alone: what an optimizer evaluates.
+    pub fn only_run(&self, name: &str) -> Result<Self, String> {
+        let mut tree = self.tree.clone();
+        let Some(Value::Sequence(runs)) = tree.get_mut("runs") else {
+            return Err(format!("{}: has no list of runs", self.origin));
+        };
+        let names: Vec<String> = runs
+            .iter()
+            .filter_map(|r| r.get("name").and_then(Value::as_str).map(str::to_owned))
+            .collect();
+        runs.retain(|r| r.get("name").and_then(Value::as_str) == Some(name));
+        if runs.is_empty() {
+            return Err(format!(
+                "{} has no run `{name}` (its runs: {})",
+                self.origin,
+                names.join(", ")
+            ));
+        }
+        let text = serde_yaml::to_string(&tree).map_err(|e| e.to_string())?;
+        let scenario =
+            AnyScenario::parse(&text, &self.origin, &self.base_dir).map_err(|e| e.to_string())?;
+        Ok(Self {
+            text,
+            origin: self.origin.clone(),
+            base_dir: self.base_dir.clone(),
+            tree,
+            scenario,
+        })
+    }
+
+    /// The base scenario's tree, as read (before any override).
+    pub fn tree(&self) -> &Value {
+        &self.tree
+    }
+
     /// The figure columns of `runs.csv`: `<run>.<position>.<figure>` for every run of the
     /// scenario, position and figure of its model's table.
     pub fn figure_columns(&self) -> Vec<String> {
@@ -89,14 +124,19 @@ impl BaseScenario {
         columns
     }
 
-    /// The scenario with each (key, value) set, parsed; `origin` names it in errors.
-    pub fn with(&self, point: &[(&str, &Value)], origin: &str) -> Result<AnyScenario, String> {
+    /// The scenario's tree with each (key, value) set.
+    pub fn tree_with(&self, point: &[(&str, &Value)]) -> Result<Value, String> {
         let mut tree = self.tree.clone();
         for (key, value) in point {
             overrides::set(&mut tree, key, (*value).clone())
                 .map_err(|e| format!("`{key}`: {e}"))?;
         }
-        let text = serde_yaml::to_string(&tree).map_err(|e| e.to_string())?;
+        Ok(tree)
+    }
+
+    /// The scenario with each (key, value) set, parsed; `origin` names it in errors.
+    pub fn with(&self, point: &[(&str, &Value)], origin: &str) -> Result<AnyScenario, String> {
+        let text = serde_yaml::to_string(&self.tree_with(point)?).map_err(|e| e.to_string())?;
         AnyScenario::parse(&text, origin, &self.base_dir).map_err(|e| e.to_string())
     }
 

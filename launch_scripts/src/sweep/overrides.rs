@@ -68,6 +68,23 @@ pub fn set(tree: &mut Value, key: &str, value: Value) -> Result<(), String> {
     Ok(())
 }
 
+/// The value at `key` in `tree`, followed as [`set`] does (a list element by index or `name`);
+/// `None` where the file does not write it.
+pub fn get<'a>(tree: &'a Value, key: &str) -> Option<&'a Value> {
+    key.split('.').try_fold(tree, |node, part| match node {
+        Value::Mapping(map) => map.get(part),
+        Value::Sequence(list) => part
+            .parse::<usize>()
+            .ok()
+            .and_then(|i| list.get(i))
+            .or_else(|| {
+                list.iter()
+                    .find(|e| e.get("name").and_then(Value::as_str) == Some(part))
+            }),
+        _ => None,
+    })
+}
+
 fn kind(value: &Value) -> &'static str {
     match value {
         Value::Null => "null",
@@ -102,6 +119,13 @@ mod tests {
         assert_eq!(t["wagon"]["secondary_damping"], Value::from(2.0));
         assert_eq!(t["runs"][1]["controller"]["gains"]["kp"], Value::from(3));
         assert_eq!(t["runs"][0]["coupling"], Value::from("paper"));
+        assert_eq!(
+            get(&t, "runs.pid.controller.gains.kp"),
+            Some(&Value::from(3))
+        );
+        assert_eq!(get(&t, "runs.1.name"), Some(&Value::from("pid")));
+        assert_eq!(get(&t, "runs.lqg.controller"), None);
+        assert_eq!(get(&t, "track.seed.x"), None);
     }
 
     #[test]
