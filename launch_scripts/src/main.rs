@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand};
 use launch_scripts::run::{params_file, run_scenario, PlantNodeOptions, Progress, RunOptions};
@@ -14,6 +15,9 @@ use serde_json::json;
 use wagon_bag_transport::args::non_negative;
 use wagon_plant::two_bogie::{TwoBogieModel, TwoBogieModes, VehicleParameters, FLOOR_POINT_NAMES};
 use wagon_plant::{Coupling, ModalAnalysis, OnDivergence, BOGIE, COACH};
+
+/// Set by SIGINT or SIGTERM during `wagon sweep`: no new run starts.
+static SWEEP_STOP: AtomicBool = AtomicBool::new(false);
 
 #[derive(Parser)]
 #[command(
@@ -241,9 +245,22 @@ fn main() -> ExitCode {
         Command::Install(args) => launch_scripts::install::run(&args)
             .map(|out| print!("{out}"))
             .map_err(Into::into),
-        Command::Sweep(args) => launch_scripts::sweep::run(&args)
-            .map(|out| print!("{out}"))
-            .map_err(|e| e as Box<dyn std::error::Error>),
+        Command::Sweep(args) => {
+            if let Err(e) = ctrlc::set_handler(|| SWEEP_STOP.store(true, Ordering::Relaxed)) {
+                eprintln!("wagon: cannot install the SIGINT/SIGTERM handler ({e}): a signal ends the sweep at once");
+            }
+            match launch_scripts::sweep::run(&args, &SWEEP_STOP) {
+                Ok(out) => {
+                    print!("{out}");
+                    Ok(())
+                }
+                Err(e) if e.is::<launch_scripts::sweep::Interrupted>() => {
+                    eprintln!("wagon sweep: {e}");
+                    return ExitCode::from(launch_scripts::sweep::INTERRUPTED_EXIT_CODE);
+                }
+                Err(e) => Err(e as Box<dyn std::error::Error>),
+            }
+        }
         Command::Optimize(args) => launch_scripts::optimize::run(&args)
             .map(|out| print!("{out}"))
             .map_err(|e| e as Box<dyn std::error::Error>),

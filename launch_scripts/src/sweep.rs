@@ -11,12 +11,14 @@
 pub mod base;
 pub mod overrides;
 pub mod parquet_table;
+pub mod shard;
 pub mod spec;
 pub mod summary;
 pub mod table;
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -25,6 +27,7 @@ use serde_json::json;
 use sha2::{Digest, Sha256};
 
 use base::BaseScenario;
+use shard::Shard;
 use spec::{display_value, SweepSpec};
 use table::{field, number, RowWriter, STATUS_OK};
 
@@ -47,6 +50,14 @@ pub struct SweepArgs {
     /// holds another spec's sweep.
     #[arg(long)]
     pub resume: bool,
+    /// Run only shard K of N (the run indices i with i mod N = K − 1), e.g. one task of a Slurm
+    /// job array; merge the shards' directories with --merge.
+    #[arg(long, value_name = "K/N", value_parser = Shard::parse, conflicts_with = "merge")]
+    pub shard: Option<Shard>,
+    /// Run nothing: join the tables of these shard directories (of this spec, every run once)
+    /// into DIR.
+    #[arg(long, value_name = "SHARD_DIR", num_args = 1.., conflicts_with = "resume")]
+    pub merge: Vec<PathBuf>,
 }
 
 /// The files of a sweep directory.
@@ -56,6 +67,11 @@ pub const SUMMARY_FILE: &str = "summary.csv";
 pub const SPEC_COPY_FILE: &str = "spec.yaml";
 pub const BASE_COPY_FILE: &str = "base_scenario.yaml";
 pub const HASH_FILE: &str = "spec.sha256";
+/// In a shard's directory: which shard it holds (`K/N`).
+pub const SHARD_FILE: &str = "shard";
+
+/// The exit status of a sweep stopped by SIGINT or SIGTERM (128 + SIGINT, as shells report it).
+pub const INTERRUPTED_EXIT_CODE: u8 = 130;
 
 type Result<T> = std::result::Result<T, Box<dyn std::error::Error + Send + Sync>>;
 
@@ -85,8 +101,23 @@ pub struct SweepOutcome {
     pub hash: String,
 }
 
-/// Runs `wagon sweep`: what it prints on stdout.
-pub fn run(args: &SweepArgs) -> Result<String> {
+/// A sweep stopped by SIGINT or SIGTERM: the runs under way finished and their rows were
+/// written; `--resume` runs the rest.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("interrupted: {done} of {wanted} runs are in {table} (the runs under way were finished); continue with --resume")]
+pub struct Interrupted {
+    pub done: usize,
+    pub wanted: usize,
+    pub table: String,
+}
+
+/// The error that ends the parallel loop when `stop` is set.
+const INTERRUPTED: &str = "interrupted";
+
+/// Runs `wagon sweep`: what it prints on stdout. Once `stop` is set (by a signal handler) no
+/// new run starts; the runs under way finish and write their rows, and the sweep returns
+/// [`Interrupted`].
+pub fn run(args: &SweepArgs, stop: &AtomicBool) -> Result<String> {
     let started = Instant::now();
     let spec_text = std::fs::read_to_string(&args.spec)
         .map_err(|e| format!("cannot read sweep spec {}: {e}", args.spec.display()))?;
@@ -98,17 +129,31 @@ pub fn run(args: &SweepArgs) -> Result<String> {
     base.check_axes(&spec.axes)
         .map_err(|e| format!("sweep spec {origin}: {e}"))?;
     let hash = sweep_hash(&spec_text, &base);
-    prepare_directory(args, &spec_text, &base, &hash)?;
 
     let figures = base.figure_columns();
     let mut header: Vec<String> = vec!["index".into()];
     header.extend(spec.axes.iter().map(|a| field(&a.key)));
     header.push("status".into());
     header.extend(figures.iter().map(|f| field(f)));
+    let header = header.join(",");
     let runs_path = args.out.join(RUNS_FILE);
-    let (file, finished) = table::open_for_append(&runs_path, &header.join(","), spec.run_count)?;
+    if args.merge.is_empty() {
+        prepare_directory(args, &spec_text, &base, &hash)?;
+    } else {
+        // Checked before the directory is made, so that a refused merge leaves nothing.
+        let merge = shard::Merge::check(&args.merge, &hash, &header, spec.run_count)?;
+        prepare_directory(args, &spec_text, &base, &hash)?;
+        merge.write(&header, &runs_path)?;
+    }
+    let (file, finished) = table::open_for_append(&runs_path, &header, spec.run_count)?;
     let writer = Mutex::new(RowWriter::new(file, &runs_path));
-    let to_run = spec.run_count - finished.count;
+    let in_shard = |i: usize| args.shard.is_none_or(|s| s.holds(i));
+    let wanted = args
+        .shard
+        .map_or(spec.run_count, |s| s.run_count(spec.run_count));
+    let to_run = (0..spec.run_count)
+        .filter(|&i| in_shard(i) && !finished.done[i])
+        .count();
 
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.jobs.map_or(0, |j| j as usize))
@@ -116,11 +161,15 @@ pub fn run(args: &SweepArgs) -> Result<String> {
     let jobs = pool.current_num_threads();
     let bar = progress_bar(to_run as u64, args.json);
     let origin_of = |index: usize| format!("{} (sweep run {index})", base.origin);
+    let written = AtomicUsize::new(0);
     pool.install(|| {
         (0..spec.run_count)
             .into_par_iter()
-            .filter(|&i| !finished.done[i])
+            .filter(|&i| in_shard(i) && !finished.done[i])
             .try_for_each(|index| -> std::result::Result<(), String> {
+                if stop.load(Ordering::Relaxed) {
+                    return Err(INTERRUPTED.to_owned());
+                }
                 let point = spec.point(index);
                 let result = base.run(&point, &origin_of(index));
                 let mut row = Vec::with_capacity(2 + point.len() + result.figures.len());
@@ -136,11 +185,21 @@ pub fn run(args: &SweepArgs) -> Result<String> {
                     .lock()
                     .map_err(|_| "a run panicked while writing its row".to_owned())?
                     .write_row(&row)?;
+                written.fetch_add(1, Ordering::Relaxed);
                 bar.inc(1);
                 Ok(())
             })
-    })?;
+    })
+    .or_else(|e| if e == INTERRUPTED { Ok(()) } else { Err(e) })?;
     bar.finish_and_clear();
+    if stop.load(Ordering::Relaxed) && written.load(Ordering::Relaxed) < to_run {
+        return Err(Interrupted {
+            done: finished.count + written.load(Ordering::Relaxed),
+            wanted,
+            table: runs_path.display().to_string(),
+        }
+        .into());
+    }
 
     let tally = summary::write_summary(&spec, &runs_path, &figures, &args.out.join(SUMMARY_FILE))?;
     let mut kinds = vec![parquet_table::Kind::Int64];
@@ -165,6 +224,8 @@ pub fn run(args: &SweepArgs) -> Result<String> {
             "out": args.out,
             "hash_sha256": outcome.hash,
             "combine": spec.combine.name(),
+            "shard": args.shard.map(|s| s.to_string()),
+            "merged_shards": args.merge.len(),
             "axes": spec.axes.iter().map(|a| json!({"key": a.key, "values": a.values.len()})).collect::<Vec<_>>(),
             "runs": outcome.runs,
             "already_done": outcome.already_done,
@@ -181,7 +242,9 @@ pub fn run(args: &SweepArgs) -> Result<String> {
         return Ok(serde_json::to_string_pretty(&value)? + "\n");
     }
     Ok(format!(
-        "wagon sweep: {} runs of {} ({} axes, {}): {} already done, {} run now on {} threads in {:.1} s; {} failed\n  {}\n  {}\n  {}\n",
+        "wagon sweep: {}{} runs of {} ({} axes, {}): {} already done, {} run now on {} threads in {:.1} s; {} failed\n  {}\n  {}\n  {}\n",
+        args.shard
+            .map_or(String::new(), |s| format!("shard {s} of {}: ", spec.run_count)),
         outcome.runs,
         base.origin,
         spec.axes.len(),
@@ -197,8 +260,8 @@ pub fn run(args: &SweepArgs) -> Result<String> {
     ))
 }
 
-/// Creates the directory with the spec, the base scenario and the hash; or, with --resume,
-/// checks that the one there is this sweep's.
+/// Creates the directory with the spec, the base scenario, the shard (with --shard) and the
+/// hash; or, with --resume, checks that the one there is this sweep's, and the same shard.
 fn prepare_directory(
     args: &SweepArgs,
     spec_text: &str,
@@ -234,6 +297,22 @@ fn prepare_directory(
             )
             .into());
         }
+        let stored_shard = std::fs::read_to_string(dir.join(SHARD_FILE)).ok();
+        let shard = args.shard.map(|s| format!("{s}\n"));
+        if stored_shard != shard {
+            let name = |s: &Option<String>| {
+                s.as_deref().map_or("the whole sweep".to_owned(), |s| {
+                    format!("shard {}", s.trim())
+                })
+            };
+            return Err(format!(
+                "{} holds {} of this sweep, not {}: resume it with the same --shard",
+                dir.display(),
+                name(&stored_shard),
+                name(&shard)
+            )
+            .into());
+        }
         return Ok(());
     }
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
@@ -243,6 +322,9 @@ fn prepare_directory(
     };
     write(SPEC_COPY_FILE, spec_text)?;
     write(BASE_COPY_FILE, &base.text)?;
+    if let Some(shard) = args.shard {
+        write(SHARD_FILE, &format!("{shard}\n"))?;
+    }
     // Last: a directory with a hash has its copies.
     write(HASH_FILE, &format!("{hash}\n"))?;
     Ok(())

@@ -1,6 +1,6 @@
 //! `wagon sweep`: the runs a spec gives, rows equal to separate `wagon simulate` runs, the inputs
-//! refused before any run, resuming after lost rows and a torn last line, a failed run as a row.
-//! No DDS.
+//! refused before any run, resuming after lost rows and a torn last line, a failed run as a row,
+//! shards merged into the whole sweep, a SIGINT that finishes the runs under way. No DDS.
 
 mod common;
 
@@ -379,4 +379,148 @@ fn a_failing_run_is_a_row_with_its_error() {
         .position(|c| c == "passive.coach.wb_rms")
         .unwrap()]
     .is_empty());
+}
+
+#[test]
+fn shards_merge_into_the_rows_of_the_whole_sweep() {
+    let dir = temp_dir("sweep_shards");
+    paper_random_base(&dir);
+    let spec = write_spec(
+        &dir,
+        "base: base.yaml\naxes:\n  track.speed: [20.0, 40.0]\nseeds: 3\n",
+    );
+    let spec = spec.to_str().unwrap();
+    let path = |name: &str| dir.join(name).to_str().unwrap().to_owned();
+    check(sweep(&[spec, "--out", &path("whole")]), "the whole sweep");
+    for k in 1..=3 {
+        let out = check(
+            sweep(&[
+                spec,
+                "--out",
+                &path(&format!("shard{k}")),
+                "--shard",
+                &format!("{k}/3"),
+            ]),
+            "a shard",
+        );
+        assert!(out.contains(&format!("shard {k}/3 of 6: 2 runs")), "{out}");
+    }
+    let (_, shard1) = table(&dir.join("shard1").join("runs.csv"));
+    assert_eq!(shard1.keys().copied().collect::<Vec<_>>(), [0, 3]);
+
+    let refused = |args: &[&str], wanted: &str, out: &str| {
+        let o = sweep(args);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && stderr.contains(wanted),
+            "{args:?}: {stderr}"
+        );
+        assert!(!dir.join(out).exists(), "{args:?} made {out}");
+    };
+    let (s1, s2, s3) = (path("shard1"), path("shard2"), path("shard3"));
+    refused(
+        &[spec, "--out", &path("merged"), "--merge", &s1, &s2],
+        "2 of 6 runs are in none of the shards (runs 2, 5)",
+        "merged",
+    );
+    refused(
+        &[
+            spec,
+            "--out",
+            &path("merged"),
+            "--merge",
+            &s1,
+            &s2,
+            &s3,
+            &s1,
+        ],
+        "run 0 is in both",
+        "merged",
+    );
+    let o = sweep(&[spec, "--out", &s1, "--resume", "--shard", "2/3"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && stderr.contains("holds shard 1/3 of this sweep, not shard 2/3"),
+        "{stderr}"
+    );
+
+    check(
+        sweep(&[spec, "--out", &path("merged"), "--merge", &s1, &s2, &s3]),
+        "the merge",
+    );
+    let (whole_header, whole) = table(&dir.join("whole").join("runs.csv"));
+    let (merged_header, merged) = table(&dir.join("merged").join("runs.csv"));
+    assert_eq!(merged_header, whole_header);
+    assert_eq!(merged, whole, "the merged rows are the whole sweep's");
+    assert!(dir.join("merged").join("summary.csv").is_file());
+    assert!(dir.join("merged").join("runs.parquet").is_file());
+}
+
+#[test]
+fn an_interrupted_sweep_finishes_its_runs_under_way_and_resumes() {
+    let dir = temp_dir("sweep_interrupted");
+    paper_random_base(&dir);
+    // 60 runs of 6 s one at a time: long enough to be stopped after the first rows.
+    let spec = write_spec(&dir, "base: base.yaml\nseeds: 60\n");
+    let out = dir.join("out");
+    let child = Command::new(wagon())
+        .args([
+            "sweep",
+            spec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--jobs",
+            "1",
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let runs = out.join("runs.csv");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while std::fs::read_to_string(&runs).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(std::time::Instant::now() < deadline, "no rows in 60 s");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    assert!(
+        stderr.contains("interrupted:") && stderr.contains("continue with --resume"),
+        "{stderr}"
+    );
+    let text = std::fs::read_to_string(&runs).unwrap();
+    assert!(text.ends_with('\n'), "a partial line was left");
+    let (_, before) = table(&runs);
+    assert!(
+        before.len() >= 2 && before.len() < 60,
+        "{} rows",
+        before.len()
+    );
+    assert!(
+        stderr.contains(&format!("{} of 60 runs are in", before.len())),
+        "the message counts the rows: {stderr}"
+    );
+
+    let json = check(
+        sweep(&[
+            spec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--resume",
+            "--json",
+        ]),
+        "the resumed sweep",
+    );
+    let summary: Json = serde_json::from_str(&json).unwrap();
+    assert_eq!(summary["already_done"], before.len());
+    let (_, after) = table(&runs);
+    assert_eq!(after.len(), 60);
+    for (index, row) in &before {
+        assert_eq!(&after[index], row, "run {index} changed");
+    }
 }

@@ -59,30 +59,24 @@ pub struct Finished {
     pub dropped_partial_line: bool,
 }
 
-/// Opens `path` to append rows: creates it with `header` when absent or empty; otherwise checks
-/// its header, drops a partial last line, and reads which of the `run_count` runs it holds. A
-/// complete line that is not a row of this sweep (bad index, wrong field count, an index twice)
-/// is refused naming the line.
-pub fn open_for_append(
+/// Reads which of the `run_count` runs the table `file` (at `path`, for errors) holds, checking
+/// its header; a partial last line is not counted. Returns them and the length of the complete
+/// lines (0 for an empty file). A complete line that is not a row of this sweep (bad index, wrong
+/// field count, an index twice) is refused naming the line.
+pub fn scan(
+    file: &File,
     path: &Path,
     header: &str,
     run_count: usize,
-) -> Result<(File, Finished), String> {
+) -> Result<(Finished, u64), String> {
     let annotate = |e: std::io::Error| format!("{}: {e}", path.display());
-    let mut file = OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(path)
-        .map_err(annotate)?;
     let mut finished = Finished {
         done: vec![false; run_count],
         count: 0,
         dropped_partial_line: false,
     };
     let columns = split(header).len();
-    let mut reader = BufReader::new(&file);
+    let mut reader = BufReader::new(file);
     let mut line = Vec::new();
     let mut complete_length = 0u64;
     let mut line_number = 0usize;
@@ -132,7 +126,25 @@ pub fn open_for_append(
         }
         complete_length += n as u64;
     }
-    drop(reader);
+    Ok((finished, complete_length))
+}
+
+/// Opens `path` to append rows: creates it with `header` when absent or empty; otherwise checks
+/// it ([`scan`]) and drops a partial last line.
+pub fn open_for_append(
+    path: &Path,
+    header: &str,
+    run_count: usize,
+) -> Result<(File, Finished), String> {
+    let annotate = |e: std::io::Error| format!("{}: {e}", path.display());
+    let mut file = OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+        .map_err(annotate)?;
+    let (finished, complete_length) = scan(&file, path, header, run_count)?;
     file.set_len(complete_length).map_err(annotate)?;
     file.seek(SeekFrom::End(0)).map_err(annotate)?;
     if complete_length == 0 {
