@@ -71,6 +71,7 @@ pub const LAUNCH_SCRIPTS_SHARE: &[ShareFile] = &[
     share_file!("scenarios/two_bogie_bump.yaml"),
     share_file!("scenarios/two_bogie_random.yaml"),
     share_file!("sweeps/paper_random_speed.yaml"),
+    share_file!("sweeps/two_bogie_speed.yaml"),
 ];
 
 /// The packages `wagon install` writes: one per node (named as the node and its executable), the

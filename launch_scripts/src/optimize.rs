@@ -27,11 +27,10 @@ use rayon::prelude::*;
 use serde_json::json;
 use serde_yaml::Value;
 
-use crate::scenario::AnyScenario;
 use crate::sweep::base::BaseScenario;
 use crate::sweep::overrides;
 use crate::sweep::spec::SEED_KEY;
-use spec::{OptimizeSpec, Parameter, DEFAULT_PAPER_OBJECTIVE, DEFAULT_TWO_BOGIE_OBJECTIVE};
+use spec::{OptimizeSpec, Parameter};
 
 /// The command line of `wagon optimize`.
 #[derive(Debug, Clone, clap::Args)]
@@ -230,13 +229,6 @@ pub struct Optimum {
     pub stopped_because: String,
 }
 
-fn run_names(scenario: &AnyScenario) -> Vec<String> {
-    match scenario {
-        AnyScenario::Paper(s) => s.runs.iter().map(|r| r.name.clone()).collect(),
-        AnyScenario::TwoBogie(s) => s.runs.iter().map(|r| r.name.clone()).collect(),
-    }
-}
-
 /// The column of `<run>.<figure>` in the base's figures; the error lists the run's figures.
 fn column(base: &BaseScenario, run: &str, figure: &str, role: &str) -> Result<usize> {
     let columns = base.figure_columns();
@@ -366,7 +358,7 @@ fn baselines(
     base: &BaseScenario,
     pool: &rayon::ThreadPool,
 ) -> Result<Vec<Baseline>> {
-    run_names(&base.scenario)
+    base.run_names()
         .into_iter()
         .map(|run| {
             let alone = base.only_run(&run)?;
@@ -439,10 +431,7 @@ pub fn run(args: &OptimizeArgs) -> Result<String> {
         ),
         None => None,
     };
-    let default_objective = match base.as_ref().map(|b| &b.scenario) {
-        Some(AnyScenario::Paper(_)) => DEFAULT_PAPER_OBJECTIVE,
-        _ => DEFAULT_TWO_BOGIE_OBJECTIVE,
-    };
+    let default_objective = base.as_ref().map_or("", |b| b.comfort_figure());
     let spec = OptimizeSpec::parse(&text, &origin, default_objective)?;
     let base = base.expect("a parsed spec has a base");
     let pool = rayon::ThreadPoolBuilder::new()

@@ -11,6 +11,7 @@
 pub mod base;
 pub mod overrides;
 pub mod parquet_table;
+pub mod plot;
 pub mod shard;
 pub mod spec;
 pub mod summary;
@@ -58,6 +59,10 @@ pub struct SweepArgs {
     /// into DIR.
     #[arg(long, value_name = "SHARD_DIR", num_args = 1.., conflicts_with = "resume")]
     pub merge: Vec<PathBuf>,
+    /// Draw the study figures into this directory: the comfort figure against each swept
+    /// quantity, per controller, the mean with its 5–95 % band over the other axes.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
 }
 
 /// The files of a sweep directory.
@@ -208,6 +213,10 @@ pub fn run(args: &SweepArgs, stop: &AtomicBool) -> Result<String> {
     kinds.extend(figures.iter().map(|_| parquet_table::Kind::Figure));
     let parquet_path = args.out.join(RUNS_PARQUET_FILE);
     parquet_table::write_runs_parquet(&runs_path, &kinds, &parquet_path)?;
+    let figures_drawn = match &args.plot {
+        Some(dir) => plot::study_figures(&spec, &base, &runs_path, dir)?,
+        None => Vec::new(),
+    };
     let outcome = SweepOutcome {
         runs: tally.runs,
         already_done: finished.count,
@@ -238,11 +247,20 @@ pub fn run(args: &SweepArgs, stop: &AtomicBool) -> Result<String> {
             "runs_csv": runs_path,
             "runs_parquet": parquet_path,
             "summary_csv": args.out.join(SUMMARY_FILE),
+            "figures": figures_drawn,
         });
         return Ok(serde_json::to_string_pretty(&value)? + "\n");
     }
+    let mut paths: Vec<String> = [&runs_path, &parquet_path, &args.out.join(SUMMARY_FILE)]
+        .into_iter()
+        .chain(&figures_drawn)
+        .map(|p| format!("  {}\n", p.display()))
+        .collect();
+    if args.plot.is_some() && figures_drawn.is_empty() {
+        paths.push("  (no figure: only the seeds are swept)\n".to_owned());
+    }
     Ok(format!(
-        "wagon sweep: {}{} runs of {} ({} axes, {}): {} already done, {} run now on {} threads in {:.1} s; {} failed\n  {}\n  {}\n  {}\n",
+        "wagon sweep: {}{} runs of {} ({} axes, {}): {} already done, {} run now on {} threads in {:.1} s; {} failed\n{}",
         args.shard
             .map_or(String::new(), |s| format!("shard {s} of {}: ", spec.run_count)),
         outcome.runs,
@@ -254,9 +272,7 @@ pub fn run(args: &SweepArgs, stop: &AtomicBool) -> Result<String> {
         outcome.jobs,
         elapsed,
         outcome.failed,
-        runs_path.display(),
-        parquet_path.display(),
-        args.out.join(SUMMARY_FILE).display()
+        paths.concat()
     ))
 }
 

@@ -9,12 +9,12 @@
 
 mod common;
 
-use std::collections::{BTreeMap, HashSet};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use common::{bin_dir, check, columns, rows, temp_dir, wagon};
+use common::{assert_figure, bin_dir, check, columns, rows, temp_dir, wagon};
 use serde_json::Value;
 use wagon_bag_analysis::{analyze_bags, analyze_to, AnalyzeOptions, BagRun};
 
@@ -288,42 +288,6 @@ fn analyze_plot_draws_the_papers_figures_from_the_bags() {
     for path in &written {
         assert!(path.starts_with(&dir));
         assert_figure(path);
-    }
-}
-
-/// A PNG of the figures' size, neither blank nor noise, with both runs' line colours on it.
-fn assert_figure(path: &Path) {
-    let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
-    let mut reader = png::Decoder::new(file).read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
-    let info = reader.next_frame(&mut buf).unwrap();
-    assert_eq!(info.color_type, png::ColorType::Rgb, "{}", path.display());
-    assert_eq!(
-        (info.width, info.height),
-        (wagon_plot::WIDTH, wagon_plot::HEIGHT),
-        "{}",
-        path.display()
-    );
-    buf.truncate(info.buffer_size());
-    let pixels: Vec<[u8; 3]> = buf.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
-    let drawn = pixels.iter().filter(|p| **p != [255, 255, 255]).count();
-    let fraction = drawn as f64 / pixels.len() as f64;
-    assert!(
-        (0.02..0.6).contains(&fraction),
-        "{}: {:.1} % of the pixels drawn",
-        path.display(),
-        100.0 * fraction
-    );
-    let colours: HashSet<_> = pixels.iter().collect();
-    assert!(
-        colours.len() > 20,
-        "{}: {} colours",
-        path.display(),
-        colours.len()
-    );
-    for colour in [[31, 119, 180], [214, 39, 40]] {
-        let n = pixels.iter().filter(|p| **p == colour).count();
-        assert!(n > 100, "{}: {n} pixels of {colour:?}", path.display());
     }
 }
 

@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use common::{check, temp_dir, wagon};
+use common::{assert_figure, check, temp_dir, wagon};
 use launch_scripts::sweep::spec::{Combine, SweepSpec};
 use serde_json::Value as Json;
 use serde_yaml::Value;
@@ -523,4 +523,48 @@ fn an_interrupted_sweep_finishes_its_runs_under_way_and_resumes() {
     for (index, row) in &before {
         assert_eq!(&after[index], row, "run {index} changed");
     }
+}
+
+#[test]
+fn plot_draws_the_comfort_figure_against_each_swept_quantity() {
+    let dir = temp_dir("sweep_plot");
+    paper_random_base(&dir);
+    let spec = write_spec(
+        &dir,
+        "base: base.yaml\naxes:\n  track.speed: [20.0, 30.0, 40.0]\nseeds: 3\n",
+    );
+    let figures = dir.join("figures");
+    let json = check(
+        sweep(&[
+            spec.to_str().unwrap(),
+            "--out",
+            dir.join("out").to_str().unwrap(),
+            "--plot",
+            figures.to_str().unwrap(),
+            "--json",
+        ]),
+        "wagon sweep --plot",
+    );
+    let summary: Json = serde_json::from_str(&json).unwrap();
+    let drawn = figures.join("coach_wb_rms_vs_track_speed.png");
+    assert_eq!(summary["figures"], serde_json::json!([drawn]));
+    // The passive and PID lines in the first two colours.
+    assert_figure(&drawn);
+
+    let seeds_only = write_spec(&dir, "base: base.yaml\nseeds: 2\n");
+    let out = check(
+        sweep(&[
+            seeds_only.to_str().unwrap(),
+            "--out",
+            dir.join("seeds").to_str().unwrap(),
+            "--plot",
+            dir.join("none").to_str().unwrap(),
+        ]),
+        "wagon sweep --plot of the seeds alone",
+    );
+    assert!(
+        out.contains("(no figure: only the seeds are swept)"),
+        "{out}"
+    );
+    assert!(!dir.join("none").exists());
 }

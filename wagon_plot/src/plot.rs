@@ -17,11 +17,11 @@ pub const WIDTH: u32 = 1200;
 pub const HEIGHT: u32 = 700;
 
 /// The family name the embedded font is registered under.
-const FONT_FAMILY: &str = "DejaVu Sans";
+pub(crate) const FONT_FAMILY: &str = "DejaVu Sans";
 
 /// Line colours, in the order the series are given (the first two, blue and red, are the usual
 /// passive / controlled pair).
-const PALETTE: [RGBColor; 8] = [
+pub(crate) const PALETTE: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -330,7 +330,7 @@ fn extent(path: &Path, curves: &[Curve]) -> Result<(Range, Range), PlotError> {
 }
 
 /// `r` widened by `fraction` of its span on each side; a zero span becomes a unit-sized one.
-fn padded((lo, hi): Range, fraction: f64) -> Range {
+pub(crate) fn padded((lo, hi): Range, fraction: f64) -> Range {
     let span = hi - lo;
     if span > 0.0 {
         (lo - fraction * span, hi + fraction * span)
@@ -386,7 +386,7 @@ fn legend_corner(
 }
 
 /// Registers the embedded DejaVu Sans once per process.
-fn ensure_font(path: &Path) -> Result<(), PlotError> {
+pub(crate) fn ensure_font(path: &Path) -> Result<(), PlotError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         register_font(FONT_FAMILY, FontStyle::Normal, dejavu::sans::regular()).is_ok()
@@ -401,7 +401,7 @@ fn ensure_font(path: &Path) -> Result<(), PlotError> {
     }
 }
 
-fn font(size: u32) -> FontDesc<'static> {
+pub(crate) fn font(size: u32) -> FontDesc<'static> {
     FontDesc::new(
         FontFamily::Name(FONT_FAMILY),
         f64::from(size),
@@ -554,7 +554,7 @@ fn decimate(pixels: impl Iterator<Item = (i32, i32)>) -> Vec<(i32, i32)> {
 
 /// A tick of a linear axis spanning `span`: as many decimals as the span needs, trailing zeros
 /// dropped, and exactly 0 for a tick that is 0 up to rounding.
-fn linear_tick(v: f64, span: f64) -> String {
+pub(crate) fn linear_tick(v: f64, span: f64) -> String {
     if v.abs() <= 1e-9 * span {
         return "0".to_owned();
     }
@@ -617,7 +617,7 @@ fn trim_zeros(s: String) -> String {
     }
 }
 
-fn write_png(path: &Path, rgb: &[u8]) -> Result<(), PlotError> {
+pub(crate) fn write_png(path: &Path, rgb: &[u8]) -> Result<(), PlotError> {
     let write_error = |source| PlotError::Write {
         path: path.to_owned(),
         source,

@@ -62,10 +62,6 @@ pub struct OptimizeSpec {
     pub max_iterations: u64,
 }
 
-/// The objective when the spec names none, per model: the centre floor's (two-bogie) or the
-/// coach's (paper) Wb-weighted RMS acceleration, EN 12299's vertical comfort weighting.
-pub const DEFAULT_TWO_BOGIE_OBJECTIVE: &str = "floor_centre.wb_rms";
-pub const DEFAULT_PAPER_OBJECTIVE: &str = "coach.wb_rms";
 /// Seeds averaged over when the spec says nothing.
 pub const DEFAULT_SEEDS: u64 = 20;
 /// Nelder–Mead iterations (each 1 to n + 2 evaluations of a run per seed) when the spec says nothing.
@@ -113,9 +109,9 @@ struct ConstraintFile {
 
 impl OptimizeSpec {
     /// Parses and checks a spec: at least one parameter, each with finite bounds `from < to`
-    /// (and `from > 0` on a log scale) and a start inside them; seeds and evaluations ≥ 1.
-    /// `default_objective` is the model's ([`DEFAULT_TWO_BOGIE_OBJECTIVE`], …), used when the
-    /// spec names none; `origin` names the spec in errors.
+    /// (and `from > 0` on a log scale) and a start inside them; seeds and iterations ≥ 1.
+    /// `default_objective` is the model's (`BaseScenario::comfort_figure`), used when the spec
+    /// names none; `origin` names the spec in errors.
     pub fn parse(text: &str, origin: &str, default_objective: &str) -> Result<Self, SpecError> {
         let error = |message: String| SpecError {
             origin: origin.to_owned(),
@@ -246,7 +242,7 @@ mod tests {
     use super::*;
 
     fn parse(text: &str) -> Result<OptimizeSpec, SpecError> {
-        OptimizeSpec::parse(text, "test.yaml", DEFAULT_TWO_BOGIE_OBJECTIVE)
+        OptimizeSpec::parse(text, "test.yaml", "floor_centre.wb_rms")
     }
 
     #[test]
@@ -255,7 +251,7 @@ mod tests {
             "base: two_bogie_random\nrun: skyhook\nparameters:\n  runs.skyhook.controller.damping: {from: 1.0e3, to: 1.0e7, scale: log}\n",
         )
         .unwrap();
-        assert_eq!(spec.objective, DEFAULT_TWO_BOGIE_OBJECTIVE);
+        assert_eq!(spec.objective, "floor_centre.wb_rms");
         assert_eq!(spec.seeds, DEFAULT_SEEDS);
         assert_eq!(spec.max_iterations, DEFAULT_MAX_ITERATIONS);
         assert_eq!(spec.parameters[0].scale, Scale::Log);

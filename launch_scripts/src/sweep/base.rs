@@ -89,6 +89,23 @@ impl BaseScenario {
         })
     }
 
+    /// The names of the scenario's runs, in its order.
+    pub fn run_names(&self) -> Vec<String> {
+        match &self.scenario {
+            AnyScenario::Paper(s) => s.runs.iter().map(|r| r.name.clone()).collect(),
+            AnyScenario::TwoBogie(s) => s.runs.iter().map(|r| r.name.clone()).collect(),
+        }
+    }
+
+    /// The figure a study looks at first, `<position>.<figure>`: EN 12299's Wb-weighted RMS
+    /// acceleration of the centre floor (two-bogie) or of the coach (paper).
+    pub fn comfort_figure(&self) -> &'static str {
+        match &self.scenario {
+            AnyScenario::Paper(_) => "coach.wb_rms",
+            AnyScenario::TwoBogie(_) => "floor_centre.wb_rms",
+        }
+    }
+
     /// The base scenario's tree, as read (before any override).
     pub fn tree(&self) -> &Value {
         &self.tree
