@@ -283,7 +283,13 @@ def test_a_recorder_stalled_in_a_realtime_run_resumes_without_a_gap_and_the_plan
     recorder = Recorder(tmp_path, peer.domain)
     states, plant, others = [], None, []
     try:
-        plant, others = start_all(tmp_path, peer, scenario, {"stepping": "realtime", "rate": 1.0})
+        # The subject is the recorder, not the loop: the paper's Ziegler-Nichols PID has little
+        # phase margin, and a realtime loop on a loaded machine (the recorder catching up) may add
+        # enough delay to lose stability (CI saw the guard stop one at 10 m). Going passive keeps
+        # the plant publishing either way.
+        plant, others = start_all(
+            tmp_path, peer, scenario, {"stepping": "realtime", "rate": 1.0, "on_divergence": "passive"}
+        )
         collect(peer, WAGON_STATE, JointState, states)
         wait_for(peer, lambda: len(states) > 500, 60, "no states", plant)
         started = time.monotonic() - len(states) / 1000.0
