@@ -305,13 +305,11 @@ fn resume_runs_each_missing_index_once_with_the_same_figures() {
     let original = std::fs::read_to_string(&runs).unwrap();
     let lines: Vec<&str> = original.lines().collect();
 
-    // Two rows lost, then the last row torn in the middle (a SIGKILL while writing it).
+    // Two rows lost (the first two to finish: the rows are in completion order, so which
+    // indices they are varies), then the last row torn in the middle (a SIGKILL while writing it).
     let mut damaged = format!("{}\n", lines[0]);
-    for line in &lines[1..lines.len() - 1] {
-        let index: usize = line.split(',').next().unwrap().parse().unwrap();
-        if index != 1 && index != 4 {
-            damaged += &format!("{line}\n");
-        }
+    for line in &lines[3..lines.len() - 1] {
+        damaged += &format!("{line}\n");
     }
     let last = lines[lines.len() - 1];
     damaged += &last[..last.len() / 2];
