@@ -22,6 +22,13 @@ export WAGON_VENV="$venv"
 echo "== building the workspace"
 cargo build --workspace --all-targets --locked
 
+# The Python package with its Rust core, editable, rebuilt from this checkout every time (cargo
+# does nothing when nothing changed). A dev build shares the workspace build's artifacts; a user's
+# `pip install ./wagon_analysis` builds in release mode.
+echo "== building the Python binding (wagon_analysis._core)"
+PATH="$venv/bin:$PATH" MATURIN_PEP517_ARGS="--profile dev" "$venv/bin/pip" install --quiet --disable-pip-version-check \
+    --no-deps --no-build-isolation -e ./wagon_analysis
+
 # The benchmarks in quick mode, so that the script cannot rot (timings are reported, not asserted;
 # it fails if the Rust and Python simulations disagree). In process, no DDS; a release build of the
 # small wagon_bench binary. WAGON_BENCH=0 skips it.

@@ -96,7 +96,7 @@ pub fn load_vehicle(name_or_path: &str, option: &str) -> Result<VehicleParameter
 }
 
 /// Whether `v` is the text of a scenario (it has `runs`) rather than of a vehicle.
-fn is_scenario_text(text: &str) -> bool {
+pub(crate) fn is_scenario_text(text: &str) -> bool {
     serde_yaml::from_str::<serde_yaml::Value>(text)
         .ok()
         .and_then(|v| v.as_mapping().map(|m| m.contains_key("runs")))

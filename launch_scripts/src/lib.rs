@@ -11,6 +11,7 @@ pub mod comfort;
 pub mod frf;
 pub mod golden_section;
 pub mod install;
+pub mod modes;
 pub mod optimize;
 pub mod run;
 pub mod scenario;

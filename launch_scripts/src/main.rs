@@ -5,16 +5,17 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand};
+use launch_scripts::modes;
 use launch_scripts::run::{params_file, run_scenario, PlantNodeOptions, Progress, RunOptions};
 use launch_scripts::scenario::{AnyScenario, RunConfig, Scenario};
 use launch_scripts::simulate::{simulate, RunTrace};
 use launch_scripts::two_bogie::{self, TwoBogieScenario, TwoBogieTrace};
 use pid_controller::ziegler_nichols::TuningRule;
-use ride_comfort::report::{improvements, table, RunFigures};
+use ride_comfort::report::{table, RunFigures};
 use serde_json::json;
 use wagon_bag_transport::args::non_negative;
-use wagon_plant::two_bogie::{TwoBogieModel, TwoBogieModes, VehicleParameters, FLOOR_POINT_NAMES};
-use wagon_plant::{Coupling, ModalAnalysis, OnDivergence, BOGIE, COACH};
+use wagon_plant::two_bogie::{VehicleParameters, FLOOR_POINT_NAMES};
+use wagon_plant::{Coupling, OnDivergence, BOGIE, COACH};
 
 /// Set by SIGINT or SIGTERM during `wagon sweep`: no new run starts.
 static SWEEP_STOP: AtomicBool = AtomicBool::new(false);
@@ -396,19 +397,8 @@ fn present(
         None => Vec::new(),
     };
     if json {
-        let runs: Vec<_> = figures
-            .iter()
-            .zip(&scenario.runs)
-            .map(|(f, run)| run_json(scenario, run, f))
-            .collect::<Result<_>>()?;
-        let out = json!({
-            "scenario": scenario.name,
-            "duration": scenario.duration,
-            "control_period": scenario.control_period,
-            "physics_step": scenario.physics_step,
-            "runs": runs,
-            "improvement_percent": serde_json::to_value(improvements(figures))?,
-        });
+        let out = launch_scripts::simulate::document(scenario, figures)
+            .map_err(|e| e as Box<dyn std::error::Error>)?;
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         println!("Scenario {}: {}", scenario.name, scenario.description);
@@ -439,21 +429,6 @@ fn run_series(trace: &RunTrace) -> wagon_plot::RunSeries {
         coach: body(COACH),
         bogie: body(BOGIE),
     }
-}
-
-fn run_json(scenario: &Scenario, run: &RunConfig, f: &RunFigures) -> Result<serde_json::Value> {
-    let controller = scenario.controller_config(run)?;
-    let bodies: serde_json::Map<_, _> = f
-        .bodies
-        .iter()
-        .map(|(n, b)| Ok((n.clone(), serde_json::to_value(b)?)))
-        .collect::<Result<_>>()?;
-    Ok(json!({
-        "name": run.name,
-        "coupling": run.coupling.name(),
-        "gains": controller.map(|c| c.pid.gains),
-        "bodies": bodies,
-    }))
 }
 
 fn describe_run(scenario: &Scenario, run: &RunConfig) -> Result<String> {
@@ -559,25 +534,10 @@ fn cmd_modes(name: &str, coupling: Coupling, json: bool) -> Result<()> {
             )
         }
     };
-    let model = wagon_plant::StateSpace::new(scenario.wagon, coupling)?;
-    let modes = ModalAnalysis::of(&model);
+    let modes = modes::paper_modes(scenario.wagon, coupling)?;
     if json {
-        let list: Vec<_> = modes
-            .modes
-            .iter()
-            .map(|m| {
-                json!({
-                    "body": m.dominant_body,
-                    "natural_frequency_hz": m.natural_frequency_hz,
-                    "damped_frequency_hz": m.damped_frequency_hz,
-                    "damping_ratio": m.damping_ratio,
-                })
-            })
-            .collect();
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&json!({"coupling": coupling.name(), "modes": list}))?
-        );
+        let document = modes::paper_modes_document(coupling, &modes);
+        println!("{}", serde_json::to_string_pretty(&document)?);
         return Ok(());
     }
     println!("Modes of the {} model (force-free):", coupling.name());
@@ -734,28 +694,10 @@ fn cmd_vehicle_modes(vehicle: &str, json: bool) -> Result<()> {
 
 /// Every mode of a two-bogie coach, named, with its frequencies and damping ratio.
 fn print_vehicle_modes(vehicle: &VehicleParameters, origin: &str, json: bool) -> Result<()> {
-    let modes = TwoBogieModes::of(&TwoBogieModel::new(*vehicle)?);
+    let modes = modes::vehicle_modes(vehicle)?;
     if json {
-        let list: Vec<_> = modes
-            .modes
-            .iter()
-            .map(|m| {
-                json!({
-                    "name": m.name,
-                    "natural_frequency_hz": m.natural_frequency_hz,
-                    "damped_frequency_hz": m.damped_frequency_hz,
-                    "damping_ratio": m.damping_ratio,
-                })
-            })
-            .collect();
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&json!({
-                "vehicle": origin,
-                "modes": list,
-                "real_poles": modes.real_poles,
-            }))?
-        );
+        let document = modes::vehicle_modes_document(origin, &modes);
+        println!("{}", serde_json::to_string_pretty(&document)?);
         return Ok(());
     }
     println!("Modes of the two-bogie coach ({origin}), force-free:");

@@ -12,8 +12,11 @@
 
 use std::path::Path;
 
-use ride_comfort::report::{BodySignals, RunFigures, TraceCsv, TraceRow, REPORTED_BODIES};
+use ride_comfort::report::{
+    improvements, trace_columns, BodySignals, RunFigures, TraceCsv, TraceRow, REPORTED_BODIES,
+};
 use ride_comfort::ComfortError;
+use serde_json::json;
 use wagon_plant::{StepClock, BODY_NAMES};
 
 /// What every node publishes for one control step ([`wagon_sim::Step`]).
@@ -105,19 +108,61 @@ impl RunTrace {
     pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
         let mut csv = TraceCsv::create(path, &BODY_NAMES)?;
         for s in &self.samples {
-            let m = &s.motion;
-            csv.write_row(&TraceRow {
-                step: s.step,
-                time: s.time,
-                displacement: &m.displacement,
-                velocity: &m.velocity,
-                acceleration: &m.acceleration,
-                rail_heights: &s.rail_heights,
-                force_command: s.force_command,
-                applied_force: s.applied_force,
-            })?;
+            csv.write_row(&trace_row(s))?;
         }
         csv.finish()
+    }
+
+    /// Every sample as a table with the CSV's columns ([`trace_columns`]).
+    pub fn table(&self) -> TraceTable {
+        let mut table = TraceTable::new(trace_columns(&BODY_NAMES));
+        for s in &self.samples {
+            let row = trace_row(s);
+            table.push_row(std::iter::once(row.step as f64).chain(row.values()));
+        }
+        table
+    }
+}
+
+/// A sample as a row of the trace CSV.
+fn trace_row(s: &Sample) -> TraceRow<'_> {
+    TraceRow {
+        step: s.step,
+        time: s.time,
+        displacement: &s.motion.displacement,
+        velocity: &s.motion.velocity,
+        acceleration: &s.motion.acceleration,
+        rail_heights: &s.rail_heights,
+        force_command: s.force_command,
+        applied_force: s.applied_force,
+    }
+}
+
+/// A run's samples in columns, row-major: what `--trace-csv` writes, for the Python binding.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TraceTable {
+    pub columns: Vec<String>,
+    /// `rows × columns.len()` values, row after row.
+    pub values: Vec<f64>,
+}
+
+impl TraceTable {
+    pub fn new(columns: Vec<String>) -> Self {
+        TraceTable {
+            columns,
+            values: Vec::new(),
+        }
+    }
+
+    /// Appends a row; it must have one value per column.
+    pub fn push_row(&mut self, row: impl IntoIterator<Item = f64>) {
+        let before = self.values.len();
+        self.values.extend(row);
+        debug_assert_eq!(self.values.len() - before, self.columns.len());
+    }
+
+    pub fn rows(&self) -> usize {
+        self.values.len() / self.columns.len().max(1)
     }
 }
 
@@ -142,4 +187,39 @@ pub fn simulate(scenario: &Scenario) -> Result<Vec<RunTrace>, ScenarioError> {
         .iter()
         .map(|run| simulate_run(scenario, run))
         .collect()
+}
+
+/// The JSON document of `wagon simulate --json` (and of the Python binding's `simulate`): the
+/// scenario's steps, each run's coupling, gains and figures per body, and every run's improvement
+/// over the first.
+pub fn document(
+    scenario: &Scenario,
+    figures: &[RunFigures],
+) -> Result<serde_json::Value, Box<dyn std::error::Error + Send + Sync>> {
+    let runs = figures
+        .iter()
+        .zip(&scenario.runs)
+        .map(|(f, run)| {
+            let controller = scenario.controller_config(run)?;
+            let bodies = f
+                .bodies
+                .iter()
+                .map(|(n, b)| Ok((n.clone(), serde_json::to_value(b)?)))
+                .collect::<Result<serde_json::Map<_, _>, serde_json::Error>>()?;
+            Ok(json!({
+                "name": run.name,
+                "coupling": run.coupling.name(),
+                "gains": controller.map(|c| c.pid.gains),
+                "bodies": bodies,
+            }))
+        })
+        .collect::<Result<Vec<_>, Box<dyn std::error::Error + Send + Sync>>>()?;
+    Ok(json!({
+        "scenario": scenario.name,
+        "duration": scenario.duration,
+        "control_period": scenario.control_period,
+        "physics_step": scenario.physics_step,
+        "runs": runs,
+        "improvement_percent": serde_json::to_value(improvements(figures))?,
+    }))
 }

@@ -485,9 +485,32 @@ pub struct TraceRow<'a> {
     pub applied_force: f64,
 }
 
-/// The samples of a run as CSV, written row by row: `step,time`, then `x_<body>`, `v_<body>`,
-/// `a_<body>` for every body, the [`RAIL_COLUMNS`], `force_command,applied_force`. Values are
-/// printed round-trip exact (`{:?}`: shortest form that parses back to the same `f64`; `NaN`).
+impl TraceRow<'_> {
+    /// The row's values after `step`, in the order of [`trace_columns`] (from `time` on).
+    pub fn values(&self) -> impl Iterator<Item = f64> + '_ {
+        std::iter::once(self.time)
+            .chain(self.displacement.iter().copied())
+            .chain(self.velocity.iter().copied())
+            .chain(self.acceleration.iter().copied())
+            .chain(self.rail_heights.iter().copied())
+            .chain([self.force_command, self.applied_force])
+    }
+}
+
+/// The columns of a run's samples: `step,time`, then `x_<body>`, `v_<body>`, `a_<body>` for every
+/// body, the [`RAIL_COLUMNS`], `force_command,applied_force`.
+pub fn trace_columns(body_names: &[&str]) -> Vec<String> {
+    let mut columns = vec!["step".to_owned(), "time".to_owned()];
+    for quantity in ["x", "v", "a"] {
+        columns.extend(body_names.iter().map(|body| format!("{quantity}_{body}")));
+    }
+    columns.extend(RAIL_COLUMNS.iter().map(|rail| (*rail).to_owned()));
+    columns.extend(["force_command".to_owned(), "applied_force".to_owned()]);
+    columns
+}
+
+/// The samples of a run as CSV ([`trace_columns`]), written row by row. Values are printed
+/// round-trip exact (`{:?}`: shortest form that parses back to the same `f64`; `NaN`).
 pub struct TraceCsv {
     out: std::io::BufWriter<std::fs::File>,
     path: PathBuf,
@@ -503,16 +526,7 @@ impl TraceCsv {
             path: path.to_owned(),
             bodies: body_names.len(),
         };
-        let mut header = String::from("step,time");
-        for quantity in ["x", "v", "a"] {
-            for body in body_names {
-                let _ = write!(header, ",{quantity}_{body}");
-            }
-        }
-        for rail in RAIL_COLUMNS {
-            let _ = write!(header, ",{rail}");
-        }
-        header.push_str(",force_command,applied_force\n");
+        let header = trace_columns(body_names).join(",") + "\n";
         csv.out
             .write_all(header.as_bytes())
             .map_err(|e| annotate(&csv.path, e))?;
@@ -546,17 +560,11 @@ impl TraceCsv {
                 ));
             }
         }
-        let mut line = format!("{},{:?}", row.step, row.time);
-        for v in row
-            .displacement
-            .iter()
-            .chain(row.velocity)
-            .chain(row.acceleration)
-            .chain(row.rail_heights)
-        {
+        let mut line = row.step.to_string();
+        for v in row.values() {
             let _ = write!(line, ",{v:?}");
         }
-        let _ = writeln!(line, ",{:?},{:?}", row.force_command, row.applied_force);
+        line.push('\n');
         self.out
             .write_all(line.as_bytes())
             .map_err(|e| annotate(&self.path, e))

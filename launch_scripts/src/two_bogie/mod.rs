@@ -13,8 +13,8 @@ pub use scenario::{
     ModalSkyhookSpec, TwoBogieActuator, TwoBogieControllerSpec, TwoBogieRunConfig, TwoBogieScenario,
 };
 pub use simulate::{
-    document, figures, simulate_two_bogie, table, write_csv, TwoBogieTrace, ACTUATOR_NAMES,
-    FLOOR_FIGURES,
+    document, figures, simulate_two_bogie, table, trace_table, write_csv, TwoBogieTrace,
+    ACTUATOR_NAMES, FLOOR_FIGURES,
 };
 pub use tune::{
     tune_skyhook, SkyhookTuning, GAIN_TOLERANCE, MAX_SKYHOOK_DAMPING, MIN_SKYHOOK_DAMPING,

@@ -14,6 +14,7 @@ use wagon_sim::{TwoBogieFigures, TwoBogieRecord};
 
 use super::{TwoBogieRunConfig, TwoBogieScenario};
 use crate::scenario::ScenarioError;
+use crate::simulate::TraceTable;
 
 pub use wagon_msgs::two_bogie::ACTUATOR_NAMES;
 
@@ -97,10 +98,29 @@ pub fn document(
     }))
 }
 
-/// Writes every step of a run as CSV: `step,time`, the rail height under each wheelset
+/// Every step of a run as a table: `step,time`, the rail height under each wheelset
 /// (`rail_1`..`rail_4`, m), each floor accelerometer sample (`a_floor_front`, `…_centre`,
-/// `…_rear`, m/s²) and each actuator force (`force_front`, `force_rear`, N); values round-trip
-/// exact (`{:?}`).
+/// `…_rear`, m/s²) and each actuator force (`force_front`, `force_rear`, N).
+pub fn trace_table(trace: &TwoBogieTrace) -> TraceTable {
+    let r = &trace.record;
+    let mut columns = vec!["step".to_owned(), "time".to_owned()];
+    columns.extend((1..=r.rail_heights.len()).map(|i| format!("rail_{i}")));
+    columns.extend(FLOOR_POINT_NAMES.iter().map(|n| format!("a_floor_{n}")));
+    columns.extend(ACTUATOR_NAMES.iter().map(|n| format!("force_{n}")));
+    let mut table = TraceTable::new(columns);
+    for (k, time) in r.time.iter().enumerate() {
+        let series = r
+            .rail_heights
+            .iter()
+            .chain(&r.floor_acceleration)
+            .chain(&r.actuator_forces);
+        table.push_row([k as f64, *time].into_iter().chain(series.map(|s| s[k])));
+    }
+    table
+}
+
+/// Writes every step of a run as CSV ([`trace_table`]'s columns; `step` as an integer, values
+/// round-trip exact, `{:?}`).
 pub fn write_csv(trace: &TwoBogieTrace, path: &Path) -> std::io::Result<()> {
     let annotate = |e: std::io::Error| {
         std::io::Error::new(
@@ -109,27 +129,11 @@ pub fn write_csv(trace: &TwoBogieTrace, path: &Path) -> std::io::Result<()> {
         )
     };
     let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(annotate)?);
-    let r = &trace.record;
-    let mut header = String::from("step,time");
-    for i in 1..=r.rail_heights.len() {
-        let _ = write!(header, ",rail_{i}");
-    }
-    for name in FLOOR_POINT_NAMES {
-        let _ = write!(header, ",a_floor_{name}");
-    }
-    for name in ACTUATOR_NAMES {
-        let _ = write!(header, ",force_{name}");
-    }
-    writeln!(out, "{header}").map_err(annotate)?;
-    for (k, time) in r.time.iter().enumerate() {
-        let mut line = format!("{k},{time:?}");
-        for v in r
-            .rail_heights
-            .iter()
-            .chain(&r.floor_acceleration)
-            .chain(&r.actuator_forces)
-            .map(|series| series[k])
-        {
+    let table = trace_table(trace);
+    writeln!(out, "{}", table.columns.join(",")).map_err(annotate)?;
+    for row in table.values.chunks(table.columns.len()) {
+        let mut line = format!("{}", row[0] as u64);
+        for v in &row[1..] {
             let _ = write!(line, ",{v:?}");
         }
         writeln!(out, "{line}").map_err(annotate)?;

@@ -1,5 +1,8 @@
-"""Analysis of the railway-wagon simulation's ROS 2 runs in Python.
+"""The railway-wagon simulation and the analysis of its ROS 2 runs, in Python.
 
+* :func:`simulate`, :func:`sweep`, :func:`modes`, :func:`frequency_response`: the simulation itself, the
+  ``wagon`` command's Rust library through the binding, same figures as the command
+  (:mod:`wagon_analysis.simulation`).
 * :func:`read_bag`: a rosbag2 MCAP bag (``wagon run``, ``wagon_bag record``, ``ros2 bag record``)
   as one pandas DataFrame per topic, indexed by sim time.
 * :class:`wagon_analysis.live.Collector`: rclpy, collects the wagon topics while a run goes on
@@ -32,17 +35,28 @@ if TYPE_CHECKING:  # the names below, for type checkers (`X as X`: re-exported)
     from .frf import frf_stochastic_frame as frf_stochastic_frame
     from .record_comfort import ComfortFigures as ComfortFigures
     from .record_comfort import comfort as comfort
+    from .simulation import Simulation as Simulation
+    from .simulation import WagonError as WagonError
+    from .simulation import built_in_scenarios as built_in_scenarios
+    from .simulation import frequency_response as frequency_response
+    from .simulation import modes as modes
+    from .simulation import simulate as simulate
+    from .simulation import sweep as sweep
 
 # Each name and the submodule it lives in.
 _NAMES = {
     **dict.fromkeys(("BagError", "BagInfo", "bag_info", "flatten", "one_per_step", "read_bag"), "bag"),
     **dict.fromkeys(("ComfortFigures", "comfort"), "record_comfort"),
     **dict.fromkeys(("FrfJsonError", "frf_frame", "frf_profile_frame", "frf_stochastic_frame"), "frf"),
+    **dict.fromkeys(
+        ("Simulation", "WagonError", "built_in_scenarios", "frequency_response", "modes", "simulate", "sweep"),
+        "simulation",
+    ),
 }
 __all__ = sorted(_NAMES)
 __version__ = "0.1.0"
 
-_SUBMODULES = ("bag", "cli", "compare", "frf", "live", "names", "plots", "record_comfort")
+_SUBMODULES = ("bag", "cli", "compare", "frf", "live", "names", "plots", "record_comfort", "simulation")
 
 
 def __getattr__(name):
