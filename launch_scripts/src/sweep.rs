@@ -60,7 +60,8 @@ pub struct SweepArgs {
     #[arg(long, value_name = "SHARD_DIR", num_args = 1.., conflicts_with = "resume")]
     pub merge: Vec<PathBuf>,
     /// Draw the study figures into this directory: the comfort figure against each swept
-    /// quantity, per controller, the mean with its 5–95 % band over the other axes.
+    /// quantity, per controller, the mean with its 5–95 % band over the other axes; for each two
+    /// swept quantities a heat map per controller of the mean over the other axes.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
 }

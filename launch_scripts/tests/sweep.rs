@@ -566,3 +566,60 @@ fn plot_draws_the_comfort_figure_against_each_swept_quantity() {
     );
     assert!(!dir.join("none").exists());
 }
+
+/// The colours of a PNG that each cover more than `fraction` of it, white (the background) aside.
+fn large_areas(path: &Path, fraction: f64) -> usize {
+    let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    let mut reader = png::Decoder::new(file).read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    buf.truncate(info.buffer_size());
+    let mut counts: BTreeMap<[u8; 3], usize> = BTreeMap::new();
+    for p in buf.chunks_exact(3) {
+        *counts.entry([p[0], p[1], p[2]]).or_default() += 1;
+    }
+    let pixels = (info.width * info.height) as f64;
+    counts
+        .iter()
+        .filter(|(c, n)| **c != [255, 255, 255] && **n as f64 > fraction * pixels)
+        .count()
+}
+
+#[test]
+fn plot_draws_a_heat_map_of_each_two_swept_quantities_per_run() {
+    let dir = temp_dir("sweep_heat_map");
+    paper_random_base(&dir);
+    let spec = write_spec(
+        &dir,
+        "base: base.yaml\naxes:\n  track.speed: [20.0, 40.0]\n  runs.pid.controller.gains.kp: [240.0, 269.4]\nseeds: 2\n",
+    );
+    let figures = dir.join("figures");
+    let json = check(
+        sweep(&[
+            spec.to_str().unwrap(),
+            "--out",
+            dir.join("out").to_str().unwrap(),
+            "--plot",
+            figures.to_str().unwrap(),
+            "--json",
+        ]),
+        "wagon sweep --plot over two axes",
+    );
+    let summary: Json = serde_json::from_str(&json).unwrap();
+    let heat_map = |run: &str| {
+        figures.join(format!(
+            "coach_wb_rms_{run}_over_track_speed_and_runs_pid_controller_gains_kp.png"
+        ))
+    };
+    let expected = serde_json::json!([
+        figures.join("coach_wb_rms_vs_track_speed.png"),
+        figures.join("coach_wb_rms_vs_runs_pid_controller_gains_kp.png"),
+        heat_map("passive"),
+        heat_map("pid"),
+    ]);
+    assert_eq!(summary["figures"], expected);
+    // A cell per pair of values, in the colour of its mean: the PID's four differ; the passive
+    // coach ignores the PID's gain, so its map has one colour per speed.
+    assert_eq!(large_areas(&heat_map("pid"), 0.03), 4);
+    assert_eq!(large_areas(&heat_map("passive"), 0.03), 2);
+}

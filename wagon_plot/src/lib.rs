@@ -9,7 +9,8 @@
 //! - [`floor_figures`]: the two-bogie coach's floor acceleration and its PSD at each floor
 //!   position, for a list of [`FloorRunSeries`];
 //! - [`band_plot`]: a study's figure against a swept quantity, a mean line per controller over the
-//!   shaded spread of the seeds.
+//!   shaded spread of the seeds;
+//! - [`heat_map`]: a study's figure over two swept quantities, a coloured, labelled cell each.
 //!
 //! Figures are [`WIDTH`]×[`HEIGHT`] px RGB PNGs. They are drawn in memory with the `plotters`
 //! bitmap backend and written with the `png` crate; text uses DejaVu Sans embedded from the
@@ -18,11 +19,13 @@
 mod error;
 mod figures;
 mod floor;
+mod heat_map;
 mod plot;
 mod study;
 
 pub use error::PlotError;
 pub use figures::{paper_figures, psd_segment_len, BodySeries, RunSeries, COACH_ACCELERATION_PSD};
 pub use floor::{floor_figures, FloorRunSeries};
+pub use heat_map::{heat_map, Grid};
 pub use plot::{bode_plot, psd_plot, time_plot, Series, Spectrum, Transfer, HEIGHT, WIDTH};
 pub use study::{band_plot, Band};
