@@ -523,14 +523,12 @@ fn an_interrupted_sweep_finishes_its_runs_under_way_and_resumes() {
     }
 }
 
-#[test]
-fn plot_draws_the_comfort_figure_against_each_swept_quantity() {
-    let dir = temp_dir("sweep_plot");
+/// `wagon sweep SPEC --plot DIR --json` of a paper_random spec: the directory, the figures'
+/// directory and the summary.
+fn sweep_with_plot(name: &str, spec_text: &str) -> (PathBuf, PathBuf, Json) {
+    let dir = temp_dir(name);
     paper_random_base(&dir);
-    let spec = write_spec(
-        &dir,
-        "base: base.yaml\naxes:\n  track.speed: [20.0, 30.0, 40.0]\nseeds: 3\n",
-    );
+    let spec = write_spec(&dir, spec_text);
     let figures = dir.join("figures");
     let json = check(
         sweep(&[
@@ -541,9 +539,17 @@ fn plot_draws_the_comfort_figure_against_each_swept_quantity() {
             figures.to_str().unwrap(),
             "--json",
         ]),
-        "wagon sweep --plot",
+        &format!("wagon sweep --plot of {spec_text:?}"),
     );
-    let summary: Json = serde_json::from_str(&json).unwrap();
+    (dir, figures, serde_json::from_str(&json).unwrap())
+}
+
+#[test]
+fn plot_draws_the_comfort_figure_against_each_swept_quantity() {
+    let (dir, figures, summary) = sweep_with_plot(
+        "sweep_plot",
+        "base: base.yaml\naxes:\n  track.speed: [20.0, 30.0, 40.0]\nseeds: 3\n",
+    );
     let drawn = figures.join("coach_wb_rms_vs_track_speed.png");
     assert_eq!(summary["figures"], serde_json::json!([drawn]));
     // The passive and PID lines in the first two colours.
@@ -587,25 +593,10 @@ fn large_areas(path: &Path, fraction: f64) -> usize {
 
 #[test]
 fn plot_draws_a_heat_map_of_each_two_swept_quantities_per_run() {
-    let dir = temp_dir("sweep_heat_map");
-    paper_random_base(&dir);
-    let spec = write_spec(
-        &dir,
+    let (_, figures, summary) = sweep_with_plot(
+        "sweep_heat_map",
         "base: base.yaml\naxes:\n  track.speed: [20.0, 40.0]\n  runs.pid.controller.gains.kp: [240.0, 269.4]\nseeds: 2\n",
     );
-    let figures = dir.join("figures");
-    let json = check(
-        sweep(&[
-            spec.to_str().unwrap(),
-            "--out",
-            dir.join("out").to_str().unwrap(),
-            "--plot",
-            figures.to_str().unwrap(),
-            "--json",
-        ]),
-        "wagon sweep --plot over two axes",
-    );
-    let summary: Json = serde_json::from_str(&json).unwrap();
     let heat_map = |run: &str| {
         figures.join(format!(
             "coach_wb_rms_{run}_over_track_speed_and_runs_pid_controller_gains_kp.png"

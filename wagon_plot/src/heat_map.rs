@@ -230,41 +230,26 @@ mod tests {
             y: &[1.0, 2.0],
             values: &rows,
         };
+        let refused = |grid: Grid<'_>| heat_map(path, "t", "x", "y", "v", &grid).unwrap_err();
         let short_row = vec![vec![1.0, 2.0], vec![3.0]];
-        let e = heat_map(
-            path,
-            "t",
-            "x",
-            "y",
-            "v",
-            &Grid {
-                values: &short_row,
-                ..good
-            },
-        )
-        .unwrap_err();
+        let e = refused(Grid {
+            values: &short_row,
+            ..good
+        });
         assert!(
             e.to_string()
                 .contains("`row 1` has 2 x values but 1 cell values"),
             "{e}"
         );
-        let e = heat_map(path, "t", "x", "y", "v", &Grid { y: &[1.0], ..good }).unwrap_err();
+        let e = refused(Grid { y: &[1.0], ..good });
         assert!(matches!(e, PlotError::LengthMismatch { .. }), "{e}");
-        let e = heat_map(path, "t", "x", "y", "v", &Grid { x: &[], ..good }).unwrap_err();
+        let e = refused(Grid { x: &[], ..good });
         assert!(e.to_string().contains("x axis"), "{e}");
         let nan = vec![vec![f64::NAN; 2]; 2];
-        let e = heat_map(
-            path,
-            "t",
-            "x",
-            "y",
-            "v",
-            &Grid {
-                values: &nan,
-                ..good
-            },
-        )
-        .unwrap_err();
+        let e = refused(Grid {
+            values: &nan,
+            ..good
+        });
         assert!(e.to_string().contains("no finite values"), "{e}");
         assert!(!path.exists());
     }
