@@ -167,8 +167,8 @@ impl StreamingComfort {
         }
         self.samples += 1;
         let n = self.samples;
-        let cc_due = n >= self.window && (n - self.window) % self.cc_interval == 0;
-        let block_due = n % self.window == 0;
+        let cc_due = n >= self.window && (n - self.window).is_multiple_of(self.cc_interval);
+        let block_due = n.is_multiple_of(self.window);
         for (a, &x) in self.axes.iter_mut().zip(row) {
             a.peak_m_s2 = a.peak_m_s2.max(x.abs());
             a.sum_of_squares += x * x;

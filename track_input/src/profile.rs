@@ -34,7 +34,7 @@ pub enum Rail {
 impl Rail {
     /// The rail of wheel `index` (0 ..= 3, in the order of [`crate::WHEEL_NAMES`]).
     pub fn of_wheel(index: usize) -> Self {
-        if index % 2 == 0 {
+        if index.is_multiple_of(2) {
             Self::Left
         } else {
             Self::Right

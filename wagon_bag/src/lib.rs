@@ -41,6 +41,7 @@
 //! # Ok::<(), wagon_bag::BagError>(())
 //! ```
 
+pub mod columns;
 pub mod error;
 pub mod info;
 mod mcapfile;

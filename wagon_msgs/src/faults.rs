@@ -306,7 +306,7 @@ impl StampGate {
     /// re-publication), which the plant does not use again.
     pub fn check(&mut self, stamp_ns: u64, now_ns: u64) -> Result<(), (Reason, String)> {
         let s = |ns: u64| ns as f64 / 1e9;
-        if stamp_ns % self.period_ns != 0 {
+        if !stamp_ns.is_multiple_of(self.period_ns) {
             return Err((
                 Reason::OffGrid,
                 format!(

@@ -83,7 +83,9 @@ impl StepClock {
 
     /// Step index of a stamp, if the stamp lies on the grid.
     pub fn step_of(&self, stamp_ns: u64) -> Option<u64> {
-        (stamp_ns % self.period_ns == 0).then(|| stamp_ns / self.period_ns)
+        stamp_ns
+            .is_multiple_of(self.period_ns)
+            .then(|| stamp_ns / self.period_ns)
     }
 
     /// Number of steps after step 0 needed to cover `duration` seconds (the last step is at or just

@@ -3,6 +3,7 @@
 //! `wagon_analysis.simulation` turns into dicts and DataFrames) and the traces as NumPy arrays.
 //! The GIL is released while Rust runs, so other Python threads go on.
 
+use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -18,7 +19,16 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyFloat, PyInt, PyList, PyString};
+use wagon_bag::columns::{self, Cell, ColumnsError, Values};
 use wagon_plant::Coupling;
+
+create_exception!(
+    _core,
+    NoDefinitionError,
+    PyValueError,
+    "A topic of the bag has no ros2msg definition: it needs a reader with built-in types."
+);
 
 create_exception!(
     _core,
@@ -230,6 +240,82 @@ fn frequency_response(
         .map_err(wagon_error)
 }
 
+/// A column as Python gets it: its name, its values (a NumPy array of float64, int64 or bool, or a
+/// list of str or of mixed values with None where a row has none) and which rows have a value
+/// (a bool array, or None when all do).
+type PyColumn<'py> = (String, Bound<'py, PyAny>, Option<Bound<'py, PyAny>>);
+
+/// The messages of one bag file as columns per topic (`wagon_bag::columns`): `[(topic,
+/// stamps_ns, log_times_ns, [column])]`. Raises `NoDefinitionError` for a topic without a
+/// ros2msg definition, `WagonError` for a file that cannot be read or a message that does not
+/// decode.
+#[pyfunction]
+#[pyo3(signature = (path, topics=None))]
+#[allow(clippy::type_complexity)]
+fn read_bag_columns<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    topics: Option<Vec<String>>,
+) -> PyResult<
+    Vec<(
+        String,
+        Bound<'py, PyArray1<i64>>,
+        Bound<'py, PyArray1<i64>>,
+        Vec<PyColumn<'py>>,
+    )>,
+> {
+    let topics: Option<BTreeSet<String>> = topics.map(|t| t.into_iter().collect());
+    let tables = py
+        .detach(|| columns::read_columns(&path, topics.as_ref()))
+        .map_err(|e| match e {
+            ColumnsError::NoDefinition { .. } => NoDefinitionError::new_err(e.to_string()),
+            ColumnsError::Bag(e) => wagon_error(format!(
+                "damaged MCAP file ({e}); `wagon_bag recover FILE NEW_DIR` salvages its complete chunks"
+            )),
+            other => wagon_error(other),
+        })?;
+    tables
+        .into_iter()
+        .map(|table| {
+            let columns = table
+                .columns
+                .into_iter()
+                .map(|column| {
+                    let values = match column.values {
+                        Values::F64(v) => PyArray1::from_vec(py, v).into_any(),
+                        Values::I64(v) => PyArray1::from_vec(py, v).into_any(),
+                        Values::Bool(v) => PyArray1::from_vec(py, v).into_any(),
+                        Values::Str(v) => PyList::new(py, v)?.into_any(),
+                        Values::Mixed(v) => {
+                            PyList::new(py, v.into_iter().map(|cell| cell_object(py, cell)))?
+                                .into_any()
+                        }
+                    };
+                    let present = column.present.map(|p| PyArray1::from_vec(py, p).into_any());
+                    Ok((column.name, values, present))
+                })
+                .collect::<PyResult<_>>()?;
+            Ok((
+                table.topic,
+                PyArray1::from_vec(py, table.stamps_ns),
+                PyArray1::from_vec(py, table.log_times_ns),
+                columns,
+            ))
+        })
+        .collect()
+}
+
+fn cell_object(py: Python<'_>, cell: Option<Cell>) -> Bound<'_, PyAny> {
+    match cell {
+        None => py.None().into_bound(py),
+        Some(Cell::F64(v)) => PyFloat::new(py, v).into_any(),
+        Some(Cell::I64(v)) => PyInt::new(py, v).into_any(),
+        Some(Cell::U64(v)) => PyInt::new(py, v).into_any(),
+        Some(Cell::Bool(v)) => PyBool::new(py, v).to_owned().into_any(),
+        Some(Cell::Str(v)) => PyString::new(py, &v).into_any(),
+    }
+}
+
 /// The names of the built-in scenarios.
 #[pyfunction]
 fn built_in_scenarios() -> Vec<&'static str> {
@@ -242,6 +328,8 @@ fn built_in_scenarios() -> Vec<&'static str> {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("WagonError", m.py().get_type::<WagonError>())?;
+    m.add("NoDefinitionError", m.py().get_type::<NoDefinitionError>())?;
+    m.add_function(wrap_pyfunction!(read_bag_columns, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_text, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;

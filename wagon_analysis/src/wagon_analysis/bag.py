@@ -2,9 +2,12 @@
 
 A bag is a rosbag2 directory (``metadata.yaml`` and its ``.mcap`` files, as ``wagon run``,
 ``wagon_bag record`` and ``ros2 bag record -s mcap`` write them), a directory of ``.mcap`` files, or
-a bare ``.mcap`` file. Messages are decoded with ``mcap`` + ``mcap_ros2`` from the bag's own
-``ros2msg`` schemas; a topic stored without a schema (rosbag2 writes an empty one for a type it has no
-definition of) is decoded with the ROS 2 Kilted types built into ``rosbags``.
+a bare ``.mcap`` file. Messages are decoded from the bag's own ``ros2msg`` schemas by the Rust
+reader of the binding (``wagon_bag::columns``: straight into arrays, no Python object per value).
+The reference reader in Python (``reader="python"``: ``mcap`` + ``mcap_ros2``) gives the same
+DataFrames; it also reads the bags the Rust one does not: a topic stored without a schema
+(rosbag2 writes an empty one for a type it has no definition of) is decoded with the ROS 2 Kilted
+types built into ``rosbags``.
 """
 
 from __future__ import annotations
@@ -203,8 +206,11 @@ def _find_fields(msg):
         return list(getter().keys())
     if dataclasses.is_dataclass(msg):
         # rosbags: __msgtype__ and the constants (upper case, as ROS 2 spells them) are fields too
-        return [f.name for f in dataclasses.fields(msg)
-                if not f.name.startswith("__") and not f.name.isupper() and f.name != EMPTY_MEMBER]
+        return [
+            f.name
+            for f in dataclasses.fields(msg)
+            if not f.name.startswith("__") and not f.name.isupper() and f.name != EMPTY_MEMBER
+        ]
     slots = getattr(msg, "__slots__", None)
     if slots:
         return [s for s in slots if not s.startswith("_") and s != EMPTY_MEMBER]
@@ -466,7 +472,7 @@ def one_per_step(frame: pd.DataFrame) -> pd.DataFrame:
     return frame[~frame.index.duplicated(keep="first")]
 
 
-def read_bag(path, topics: Iterable[str] | None = None) -> dict[str, pd.DataFrame]:
+def read_bag(path, topics: Iterable[str] | None = None, *, reader: str = "rust") -> dict[str, pd.DataFrame]:
     """Every topic of a bag as a pandas DataFrame.
 
     The index (``time``) is sim time in seconds: ``header.stamp`` of stamped messages, the ``clock``
@@ -476,9 +482,15 @@ def read_bag(path, topics: Iterable[str] | None = None) -> dict[str, pd.DataFram
     :func:`one_per_step`). Topics listed in the metadata but without messages give an empty DataFrame.
     ``topics`` restricts the reading to these topics.
 
+    ``reader``: ``"rust"`` (the binding's reader) or ``"python"`` (the reference reader in pure
+    Python, some 30 times slower); both give the same DataFrames. The Rust reader hands a bag with a
+    topic stored without a message definition to the Python one, which has the standard types.
+
     Raises :class:`BagError` (naming the file and the problem) for a missing path, a directory that
     is not a bag, a file that is not MCAP, a damaged file or a message that does not decode.
     """
+    if reader not in ("rust", "python"):
+        raise ValueError(f'reader: unknown "{reader}"; expected "rust" or "python"')
     info = bag_info(path)
     wanted = set(topics) if topics is not None else None
     if wanted is not None:
@@ -487,6 +499,23 @@ def read_bag(path, topics: Iterable[str] | None = None) -> dict[str, pd.DataFram
             raise BagError(
                 f"{info.path}: no topic {', '.join(sorted(unknown))} (it has {', '.join(sorted(info.topics))})"
             )
+    if reader == "rust":
+        from . import _core
+
+        try:
+            return _read_columns(info, wanted)
+        except _core.NoDefinitionError:
+            pass
+    return _read_messages(info, wanted)
+
+
+def _output_order(info, read, wanted):
+    names = list(info.topics) + [t for t in read if t not in info.topics]
+    return [n for n in names if wanted is None or n in wanted]
+
+
+def _read_messages(info: BagInfo, wanted: set | None) -> dict[str, pd.DataFrame]:
+    """The reference reader: each message decoded to Python objects and flattened."""
     acc: dict[str, tuple[FrameBuilder, array]] = {}
     for topic, log_time, msg in _iter_messages(info.files, wanted):
         entry = acc.get(topic)
@@ -495,11 +524,55 @@ def read_bag(path, topics: Iterable[str] | None = None) -> dict[str, pd.DataFram
         entry[0].add(message_time(msg, log_time), flatten(msg))
         entry[1].append(log_time)
     out = {}
-    for name in list(info.topics) + [t for t in acc if t not in info.topics]:
-        if wanted is not None and name not in wanted:
-            continue
+    for name in _output_order(info, acc, wanted):
         builder, logs = acc.get(name, (FrameBuilder(), array("q")))
         df = frame_from_blocks(*builder.snapshot())
         df["log_time_ns"] = np.array(logs, dtype=np.int64)
+        out[name] = df
+    return out
+
+
+def _column(values, present):
+    """A column from the Rust reader, NaN where a row has no value (as pandas fills a column that
+    some rows lack)."""
+    if present is None:
+        return values
+    if isinstance(values, np.ndarray) and values.dtype.kind in "fi":
+        column = values.astype(np.float64)
+        column[~present] = np.nan
+        return column
+    return [
+        v if p else np.nan
+        for v, p in zip(values.tolist() if isinstance(values, np.ndarray) else values, present.tolist(), strict=True)
+    ]
+
+
+def _read_columns(info: BagInfo, wanted: set | None) -> dict[str, pd.DataFrame]:
+    """The binding's reader: each file's topics as columns, joined across files."""
+    from . import _core
+
+    parts: dict[str, list] = {}
+    for f in info.files:
+        try:
+            tables = _core.read_bag_columns(str(f), sorted(wanted) if wanted is not None else None)
+        except _core.WagonError as e:
+            raise BagError(f"{f}: {e}") from None
+        for topic, stamps, logs, columns in tables:
+            frame = pd.DataFrame({name: _column(values, present) for name, values, present in columns})
+            if not columns:
+                frame = pd.DataFrame(index=range(len(stamps)))
+            parts.setdefault(topic, []).append((stamps, logs, frame))
+    out = {}
+    for name in _output_order(info, parts, wanted):
+        pieces = parts.get(name)
+        if not pieces:
+            df = frame_from_blocks(np.array([], dtype=np.int64), [])
+            df["log_time_ns"] = np.array([], dtype=np.int64)
+        else:
+            frames = [frame for _, _, frame in pieces]
+            df = pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0]
+            stamps = np.concatenate([s for s, _, _ in pieces])
+            df.index = pd.Index(stamps / 1e9, name="time")
+            df["log_time_ns"] = np.concatenate([lg for _, lg, _ in pieces])
         out[name] = df
     return out

@@ -230,7 +230,10 @@ impl TwoBogieModel {
     /// The bogie carrying wheelset `wheelset`, and the wheelset's x relative to the bogie centre, m.
     pub fn wheelset_mounting(&self, wheelset: usize) -> (usize, f64) {
         let lb = self.parameters.half_wheelbase;
-        (wheelset / 2, if wheelset % 2 == 0 { lb } else { -lb })
+        (
+            wheelset / 2,
+            if wheelset.is_multiple_of(2) { lb } else { -lb },
+        )
     }
 
     /// Row g with g·z the car-body floor displacement at x (m forward of the centre):
