@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 from wagon_analysis import BagError, read_bag
+from wagon_analysis.names import CLOCK, COACH_ACCELEROMETER, RIDE_COMFORT, WAGON_STATE
 from wagon_testlib import ROOT, binary
 
 pytestmark = pytest.mark.no_dds
@@ -52,19 +53,19 @@ def test_the_rosbag2_bags_read_as_the_python_reader_reads_them(name):
 @pytest.mark.parametrize("run", ["paper/passive", "paper/pid", "two_bogie/passive", "two_bogie/lqg"])
 def test_the_wagon_bags_read_as_the_python_reader_reads_them(wagon_bags, run):
     frames = assert_same_frames(wagon_bags / run / "bag")
-    state = frames.get("/wagon/state")
+    state = frames.get(WAGON_STATE)
     if state is not None:  # JointState: a column per joint name
         positions = [c.split(".", 1)[1] for c in state.columns if c.startswith("position.")]
         assert positions and not any(p.isdigit() for p in positions), positions
-    comfort = frames["/ride/comfort"]  # DiagnosticArray: per status name and key, numbers as numbers
+    comfort = frames[RIDE_COMFORT]  # DiagnosticArray: per status name and key, numbers as numbers
     levels = [c for c in comfort.columns if c.endswith(".level")]
     assert levels and all(comfort[c].dtype == "int64" for c in levels)
     assert any(comfort[c].dtype == "float64" for c in comfort.columns if c.startswith("status."))
 
 
 def test_a_topic_selection_reads_the_same(wagon_bags):
-    frames = assert_same_frames(wagon_bags / "paper/pid/bag", topics=["/coach/accelerometer", "/clock"])
-    assert set(frames) == {"/clock", "/coach/accelerometer"}
+    frames = assert_same_frames(wagon_bags / "paper/pid/bag", topics=[COACH_ACCELEROMETER, CLOCK])
+    assert set(frames) == {CLOCK, COACH_ACCELEROMETER}
 
 
 def test_a_topic_without_a_definition_is_read_by_the_python_reader(tmp_path):
