@@ -12,7 +12,9 @@
 #    `wagon simulate tests/bench/one_hour.yaml --bag`, zstd chunks; 25.2 million messages):
 #    wall and CPU time (median of the runs) and peak resident memory; against it
 #    `wagon_analysis.read_bag` of /coach/accelerometer plus pandas computing the coach's peak and
-#    RMS acceleration (tests/bench/python_bags.py read-bag), which must equal analyze's figures.
+#    RMS acceleration (tests/bench/python_bags.py read-bag), which must equal analyze's figures:
+#    the whole topic by the Rust reader, its one column `linear_acceleration.z`, and the whole
+#    topic by the reference reader in pure Python.
 #
 #   bash tests/bench/bags.sh [--quick] [--bin DIR]
 #
@@ -118,14 +120,20 @@ coach = json.load(open(sys.argv[1]))["runs"][0]["bodies"]["coach"]
 print("analyze_coach_peak", repr(coach["peak_acceleration"]))
 print("analyze_coach_rms", repr(coach["rms_acceleration"]))
 ' "$out/analyze.json" >> "$out/keys"
-# Python: one run (it is the slow side), timed as a whole process like analyze.
-/usr/bin/time -f "%e %U %S %M" -o "$out/py.time" "$py" tests/bench/python_bags.py read-bag "$bag" > "$out/py.keys"
-cat "$out/py.keys" >> "$out/keys"
-read -r wall user sys rss < "$out/py.time"
-awk -v w="$wall" -v u="$user" -v s="$sys" -v m="$rss" 'BEGIN {
-    printf "  read_bag + pandas: wall %.2f s, CPU %.2f s (1 run), peak RSS %.0f MiB\n", w, u + s, m / 1024
-    printf "py_read_bag_seconds %.2f\npy_read_bag_cpu_s %.2f\npy_read_bag_rss_mib %.0f\n", w, u + s, m / 1024 > "/dev/stderr"
-}' 2>> "$out/keys"
+# Python: one run each (the reference reader is the slow side), timed as a whole process like
+# analyze.
+for variant in "rust_read_bag:" "rust_read_column:--column" "py_read_bag:--reader python"; do
+    key=${variant%%:*}
+    read -r -a flags <<< "${variant#*:}"
+    /usr/bin/time -f "%e %U %S %M" -o "$out/$key.time" \
+        "$py" tests/bench/python_bags.py read-bag "$bag" --key "$key" ${flags[@]+"${flags[@]}"} > "$out/$key.keys"
+    cat "$out/$key.keys" >> "$out/keys"
+    read -r wall user sys rss < "$out/$key.time"
+    awk -v k="$key" -v w="$wall" -v u="$user" -v s="$sys" -v m="$rss" 'BEGIN {
+        printf "  %s + pandas: wall %.2f s, CPU %.2f s (1 run), peak RSS %.0f MiB\n", k, w, u + s, m / 1024
+        printf "%s_seconds %.2f\n%s_cpu_s %.2f\n%s_rss_mib %.0f\n", k, w, k, u + s, k, m / 1024 > "/dev/stderr"
+    }' 2>> "$out/keys"
+done
 echo "analyze_messages $messages" >> "$out/keys"
 echo "analyze_bag one-$hours_yaml, $size MiB zstd" >> "$out/keys"
 echo

@@ -12,10 +12,12 @@ write:    the Python `mcap` writer writing the messages `wagon_bag record` recor
 
 read-bag: `wagon_analysis.read_bag` of a bag's /coach/accelerometer plus pandas: peak |a| and
           RMS a of the coach acceleration, the two coach-acceleration figures of `wagon_bag
-          analyze`. Timed from outside, as a whole process (bags.sh uses /usr/bin/time), like
-          `wagon_bag analyze`. Prints `key value` lines.
+          analyze`: the whole topic by the Rust reader (the default), the one column
+          `linear_acceleration.z` (`--column`), or by the reference reader in pure Python
+          (`--reader python`). Timed from outside, as a whole process (bags.sh uses
+          /usr/bin/time), like `wagon_bag analyze`. Prints `KEY_messages`, `KEY_peak`, `KEY_rms`.
 
-              python python_bags.py read-bag BAG
+              python python_bags.py read-bag BAG [--reader rust|python] [--column] [--key KEY]
 """
 
 import argparse
@@ -107,11 +109,13 @@ def cmd_read_bag(args):
     from wagon_analysis import read_bag
     from wagon_analysis.names import COACH_ACCELEROMETER
 
-    df = read_bag(args.bag, topics=[COACH_ACCELEROMETER])[COACH_ACCELEROMETER]
-    a = df["linear_acceleration.z"]
+    z = "linear_acceleration.z"
+    columns = [z] if args.column else None
+    frames = read_bag(args.bag, topics=[COACH_ACCELEROMETER], columns=columns, reader=args.reader)
+    a = frames[COACH_ACCELEROMETER][z]
     peak = float(a.abs().max())
     rms = float((a ** 2).mean() ** 0.5)
-    print(f"py_read_bag_messages {len(a)}\npy_coach_peak {peak!r}\npy_coach_rms {rms!r}")
+    print(f"{args.key}_messages {len(a)}\n{args.key}_peak {peak!r}\n{args.key}_rms {rms!r}")
 
 
 def main():
@@ -123,6 +127,9 @@ def main():
     w.add_argument("--dir", required=True)
     r = sub.add_parser("read-bag")
     r.add_argument("bag")
+    r.add_argument("--reader", choices=["rust", "python"], default="rust")
+    r.add_argument("--column", action="store_true", help="read linear_acceleration.z only")
+    r.add_argument("--key", default="read_bag", help="prefix of the printed keys")
     args = ap.parse_args()
     {"write": cmd_write, "read-bag": cmd_read_bag}[args.cmd](args)
 

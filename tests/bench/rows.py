@@ -133,22 +133,26 @@ def recorder(keys):
                          median_cpu_s=num(keys, f"{key}_cpu_s"), ratio_to="rec_unpaced",
                          figure=f"{count / wall:,.0f} msg/s", note=f"{count} messages, same bytes, checked"))
     peak_r, rms_r = num(keys, "analyze_coach_peak"), num(keys, "analyze_coach_rms")
-    peak_p, rms_p = num(keys, "py_coach_peak"), num(keys, "py_coach_rms")
-    figures_ok = abs(peak_r - peak_p) <= FIGURE_RTOL * abs(peak_r) and abs(rms_r - rms_p) <= FIGURE_RTOL * abs(rms_r)
     messages = int(num(keys, "analyze_messages"))
     rows.append(dict(section="recorder", id="analyze", name=f"Rust: wagon_bag analyze, whole bag, every figure{tag}",
                      reps=int(num(keys, "analyze_runs")), median_s=num(keys, "analyze_seconds"),
                      median_cpu_s=num(keys, "analyze_cpu_s"), ratio_to=None,
                      figure=f"{messages / 1e6:.2f} M messages",
                      note=f"peak RSS {num(keys, 'analyze_rss_mib'):.0f} MiB"))
-    rows.append(dict(section="recorder", id="py_read_bag",
-                     name="wagon_analysis.read_bag + pandas, coach peak/RMS a only",
-                     reps=1, median_s=num(keys, "py_read_bag_seconds"), median_cpu_s=num(keys, "py_read_bag_cpu_s"),
-                     ratio_to="analyze",
-                     figure=f"{int(num(keys, 'py_read_bag_messages')) / 1e6:.2f} M messages read",
-                     note=f"peak {peak_p:.6g}, RMS {rms_p:.6g} m/s² "
-                          f"({'equal to analyze to 1e-9' if figures_ok else 'DIFFERENT FROM ANALYZE'}); "
-                          f"peak RSS {num(keys, 'py_read_bag_rss_mib'):.0f} MiB"))
+    figures_ok = True
+    for key, name in (("rust_read_bag", "wagon_analysis.read_bag + pandas, Rust reader, the Imu topic"),
+                      ("rust_read_column", "wagon_analysis.read_bag + pandas, Rust reader, one column"),
+                      ("py_read_bag", "wagon_analysis.read_bag + pandas, Python reader, the Imu topic")):
+        peak_p, rms_p = num(keys, f"{key}_peak"), num(keys, f"{key}_rms")
+        same = abs(peak_r - peak_p) <= FIGURE_RTOL * abs(peak_r) and abs(rms_r - rms_p) <= FIGURE_RTOL * abs(rms_r)
+        figures_ok = figures_ok and same
+        rows.append(dict(section="recorder", id=key, name=f"{name}, coach peak/RMS a",
+                         reps=1, median_s=num(keys, f"{key}_seconds"), median_cpu_s=num(keys, f"{key}_cpu_s"),
+                         ratio_to="analyze",
+                         figure=f"{int(num(keys, f'{key}_messages')) / 1e6:.2f} M messages read",
+                         note=f"peak {peak_p:.6g}, RMS {rms_p:.6g} m/s² "
+                              f"({'equal to analyze to 1e-9' if same else 'DIFFERENT FROM ANALYZE'}); "
+                              f"peak RSS {num(keys, f'{key}_rss_mib'):.0f} MiB"))
     versions = {"mcap": keys.get("version_mcap", ["?"])[0]}
     try:
         from importlib.metadata import version

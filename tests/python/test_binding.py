@@ -132,24 +132,28 @@ def spec_with(tmp, text):
 
 def test_the_gil_is_released_while_rust_runs():
     # While one thread is inside the binding, the main thread keeps running Python: with the GIL
-    # held it would stop for the whole call.
-    span = {}
+    # held it would stop for the whole call. The run is made long enough to tell for any build.
+    scenario = yaml.safe_load((SCENARIOS / "two_bogie_random.yaml").read_text())
 
-    def simulate():
+    def simulate(scenario, span):
         span["start"] = time.monotonic()
-        wa.simulate("two_bogie_random")
+        wa.simulate(scenario)
         span["end"] = time.monotonic()
 
-    worker = threading.Thread(target=simulate)
-    ticks = []
-    worker.start()
-    while worker.is_alive():
-        ticks.append(time.monotonic())
-        time.sleep(0.001)
-    worker.join()
+    while True:
+        span = {}
+        worker = threading.Thread(target=simulate, args=(scenario, span))
+        ticks = []
+        worker.start()
+        while worker.is_alive():
+            ticks.append(time.monotonic())
+            time.sleep(0.001)
+        worker.join()
+        duration = span["end"] - span["start"]
+        if duration > 0.2:
+            break
+        scenario["duration"] *= 4
     inside = [t for t in ticks if span["start"] < t < span["end"]]
-    duration = span["end"] - span["start"]
-    assert duration > 0.2, "the call is too short to tell"
     gaps = [b - a for a, b in zip([span["start"], *inside], [*inside, span["end"]], strict=True)]
     assert max(gaps) < 0.5 * duration, f"the main thread stood still for {max(gaps):.3f} of {duration:.3f} s"
 

@@ -1,7 +1,8 @@
 """read_bag on the binding's Rust reader (wagon_bag::columns): the same DataFrames, value for
 value and dtype for dtype, as the reference reader in pure Python, on rosbag2's own bags and on
-the wagon's (Imu, JointState, WrenchStamped, Clock, DiagnosticArray, Float64MultiArray); a topic
-stored without a definition handed to the Python reader; a damaged file a BagError naming it.
+the wagon's (Imu, JointState, WrenchStamped, Clock, DiagnosticArray, Float64MultiArray), whole,
+by column and split over files; a topic stored without a definition handed to the Python
+reader; a damaged file a BagError naming it.
 No DDS: the bags are written by `wagon simulate --bag`."""
 
 import subprocess
@@ -66,6 +67,46 @@ def test_the_wagon_bags_read_as_the_python_reader_reads_them(wagon_bags, run):
 def test_a_topic_selection_reads_the_same(wagon_bags):
     frames = assert_same_frames(wagon_bags / "paper/pid/bag", topics=[COACH_ACCELEROMETER, CLOCK])
     assert set(frames) == {CLOCK, COACH_ACCELEROMETER}
+
+
+def test_a_column_selection_reads_those_columns_of_every_topic(wagon_bags):
+    bag = wagon_bags / "paper/pid/bag"
+    topics = [COACH_ACCELEROMETER, WAGON_STATE]
+    whole = read_bag(bag, topics)
+    joint = next(c for c in whole[WAGON_STATE].columns if c.startswith("position."))
+    wanted = ["linear_acceleration.z", joint]
+    for reader in ("rust", "python"):
+        selected = read_bag(bag, topics, columns=wanted, reader=reader)
+        for topic, frame in whole.items():
+            kept = [c for c in frame.columns if c in wanted] + ["log_time_ns"]
+            assert len(kept) == 2, (topic, kept)
+            pd.testing.assert_frame_equal(selected[topic], frame[kept], obj=f"{reader} {topic}")
+
+
+def test_a_column_no_topic_has_is_a_bag_error_naming_it(wagon_bags):
+    bag = wagon_bags / "paper/pid/bag"
+    for reader in ("rust", "python"):
+        with pytest.raises(BagError, match=r"no column linear_acceleration\.w in /coach/accelerometer"):
+            read_bag(bag, [COACH_ACCELEROMETER], columns=["linear_acceleration.w"], reader=reader)
+
+
+def test_a_bag_split_over_files_reads_as_one_table(wagon_bags, tmp_path):
+    import yaml
+
+    source = wagon_bags / "paper/pid/bag"
+    (mcap,) = sorted(source.glob("*.mcap"))
+    meta = yaml.safe_load((source / "metadata.yaml").read_text())
+    info = meta["rosbag2_bagfile_information"]
+    names = ["part_0.mcap", "part_1.mcap"]
+    for name in names:  # the same recording twice over: every row twice
+        (tmp_path / name).write_bytes(mcap.read_bytes())
+    info["relative_file_paths"] = names
+    info["files"] = [dict(info["files"][0], path=name) for name in names]
+    (tmp_path / "metadata.yaml").write_text(yaml.safe_dump(meta))
+    whole = read_bag(source, [COACH_ACCELEROMETER])[COACH_ACCELEROMETER]
+    split = assert_same_frames(tmp_path, [COACH_ACCELEROMETER])[COACH_ACCELEROMETER]
+    pd.testing.assert_frame_equal(split, pd.concat([whole, whole]))
+    assert list(split.columns)[-1] == "log_time_ns"
 
 
 def test_a_topic_without_a_definition_is_read_by_the_python_reader(tmp_path):

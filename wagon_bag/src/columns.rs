@@ -9,7 +9,7 @@
 //! arrays instead of a Python object per value. The definition is parsed by `re_ros_msg`; the
 //! CDR is read with `re_cdr`'s aligned reader.
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::{BTreeSet, HashMap, HashSet};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::{Arc, OnceLock};
@@ -54,6 +54,26 @@ impl Values {
             Values::Bool(v) => v.len(),
             Values::Str(v) => v.len(),
             Values::Mixed(v) => v.len(),
+        }
+    }
+
+    fn reserve(&mut self, rows: usize) {
+        match self {
+            Values::F64(v) => v.reserve(rows),
+            Values::I64(v) => v.reserve(rows),
+            Values::Bool(v) => v.reserve(rows),
+            Values::Str(v) => v.reserve(rows),
+            Values::Mixed(v) => v.reserve(rows),
+        }
+    }
+
+    fn shrink_to_fit(&mut self) {
+        match self {
+            Values::F64(v) => v.shrink_to_fit(),
+            Values::I64(v) => v.shrink_to_fit(),
+            Values::Bool(v) => v.shrink_to_fit(),
+            Values::Str(v) => v.shrink_to_fit(),
+            Values::Mixed(v) => v.shrink_to_fit(),
         }
     }
 
@@ -170,11 +190,14 @@ pub enum ColumnsError {
 }
 
 /// Reads the messages of the bag at `path` (a rosbag2 directory or an MCAP file) on `topics`
-/// (all when `None`) into one table per topic that has messages, in the bag's topic order.
+/// (all when `None`) into one table per topic that has messages, in the bag's topic order, with
+/// the columns named in `fields` only (all when `None`; the others are read past).
 pub fn read_columns(
     path: &Path,
     topics: Option<&BTreeSet<String>>,
+    fields: Option<&BTreeSet<String>>,
 ) -> Result<Vec<TopicColumns>, ColumnsError> {
+    let fields = fields.map(|f| Arc::new(f.iter().cloned().collect::<HashSet<String>>()));
     let bag = Bag::open(path)?;
     let infos = bag.topics().to_vec();
     let mut tables: Vec<Option<Table>> = (0..infos.len()).map(|_| None).collect();
@@ -187,12 +210,16 @@ pub fn read_columns(
             let info = &infos[m.topic_index];
             let table = match &mut tables[m.topic_index] {
                 Some(table) => table,
-                slot => slot.insert(Table::new(Definitions::parse(
-                    &info.name,
-                    &info.type_name,
-                    &info.definition_encoding,
-                    &info.definition,
-                )?)),
+                slot => slot.insert(Table::new(
+                    Definitions::parse(
+                        &info.name,
+                        &info.type_name,
+                        &info.definition_encoding,
+                        &info.definition,
+                    )?,
+                    fields.clone(),
+                    info.message_count,
+                )),
             };
             table
                 .add(m.data, m.log_time)
@@ -248,6 +275,9 @@ enum Kind {
     /// `diagnostic_msgs/DiagnosticArray`-like: `header` and a sequence of statuses.
     DiagnosticArray,
 }
+
+/// The most rows a table makes room for before its first row (2^24: 128 MiB a number column).
+const MAX_RESERVED_ROWS: usize = 1 << 24;
 
 /// How deep message types may nest (ROS 2 types cannot be recursive; a definition that is would
 /// otherwise never end).
@@ -447,9 +477,115 @@ impl<'s> Compiler<'s> {
     }
 }
 
+/// A message type whose every value has a fixed place (no sequence, no JointState or
+/// diagnostics rule): its scalars in wire order, each with its column, so that a row is read
+/// without walking the definition or naming a value.
+struct Plan {
+    leaves: Vec<Leaf>,
+}
+
+struct Leaf {
+    ty: BuiltInType,
+    /// `None` for what is read and is no column (the IDL's placeholder, an empty message).
+    column: Option<usize>,
+    stamp: Option<StampPart>,
+}
+
+/// The fields a row's sim time is read from.
+#[derive(Clone, Copy)]
+enum StampPart {
+    HeaderSec,
+    HeaderNanosec,
+    ClockSec,
+    ClockNanosec,
+}
+
+impl StampPart {
+    fn of(path: &str) -> Option<Self> {
+        match path {
+            "header.stamp.sec" => Some(StampPart::HeaderSec),
+            "header.stamp.nanosec" => Some(StampPart::HeaderNanosec),
+            "clock.sec" => Some(StampPart::ClockSec),
+            "clock.nanosec" => Some(StampPart::ClockNanosec),
+            _ => None,
+        }
+    }
+}
+
+/// A scalar in wire order and its flattened name (`None`: no column).
+type FlatLeaf = (BuiltInType, Option<String>);
+
+/// The scalars of message `index` in wire order, or `None` when where a value goes depends on
+/// the message (a sequence, a rule of its own).
+fn flatten(defs: &Definitions, index: usize, path: &mut String) -> Option<Vec<FlatLeaf>> {
+    let mut leaves = Vec::new();
+    flatten_message(defs, index, path, &mut leaves).then_some(leaves)
+}
+
+fn flatten_message(
+    defs: &Definitions,
+    index: usize,
+    path: &mut String,
+    leaves: &mut Vec<FlatLeaf>,
+) -> bool {
+    let message = &defs.messages[index];
+    match message.kind {
+        Kind::Empty => {
+            leaves.push((BuiltInType::UInt8, None));
+            return true;
+        }
+        Kind::JointState | Kind::DiagnosticArray => return false,
+        Kind::Plain => {}
+    }
+    message
+        .fields
+        .iter()
+        .all(|field| match (field.placeholder, &field.node) {
+            (true, Node::Scalar(placeholder)) => {
+                leaves.push((placeholder.clone(), None));
+                true
+            }
+            _ => {
+                let mark = push(path, &field.name);
+                let fixed = flatten_node(defs, &field.node, path, leaves);
+                path.truncate(mark);
+                fixed
+            }
+        })
+}
+
+fn flatten_node(
+    defs: &Definitions,
+    node: &Node,
+    path: &mut String,
+    leaves: &mut Vec<FlatLeaf>,
+) -> bool {
+    match node {
+        Node::Scalar(builtin) => {
+            leaves.push((builtin.clone(), Some(path.clone())));
+            true
+        }
+        Node::Array(element, ArraySize::Fixed(count)) => (0..*count).all(|i| {
+            let mark = push_index(path, i);
+            let fixed = flatten_node(defs, element, path, leaves);
+            path.truncate(mark);
+            fixed
+        }),
+        Node::Array(..) => false,
+        Node::Message(index) => flatten_message(defs, *index, path, leaves),
+    }
+}
+
 /// The columns of one topic as its messages come.
 struct Table {
     definitions: Arc<Definitions>,
+    /// Set when the type has one: the columns are then made before the first row.
+    plan: Option<Arc<Plan>>,
+    /// The names of the columns to keep, all when `None`.
+    fields: Option<Arc<HashSet<String>>>,
+    /// The rows a column is made with room for: growing by doubling, the columns of an hour's
+    /// bag would otherwise be copied and zeroed page by page a dozen times over.
+    expected_rows: usize,
     names: HashMap<String, usize>,
     columns: Vec<Column>,
     /// The column of each value of the last message, in the order they came: names are looked
@@ -470,6 +606,18 @@ struct Walk {
     clock_nanosec: Option<i64>,
 }
 
+impl Walk {
+    fn stamp(&mut self, part: StampPart, cell: &Cell) {
+        let value = cell_int(cell);
+        match part {
+            StampPart::HeaderSec => self.header_sec = value,
+            StampPart::HeaderNanosec => self.header_nanosec = value,
+            StampPart::ClockSec => self.clock_sec = value,
+            StampPart::ClockNanosec => self.clock_nanosec = value,
+        }
+    }
+}
+
 type Decoded<T> = Result<T, String>;
 
 fn cdr(e: re_cdr::Error) -> String {
@@ -477,9 +625,33 @@ fn cdr(e: re_cdr::Error) -> String {
 }
 
 impl Table {
-    fn new(definitions: Definitions) -> Self {
+    /// A table for `definitions`' messages, room made for the `message_count` the file's
+    /// statistics give (a hint: a damaged count reserves at most [`MAX_RESERVED_ROWS`]).
+    fn new(
+        definitions: Definitions,
+        fields: Option<Arc<HashSet<String>>>,
+        message_count: u64,
+    ) -> Self {
+        let flat = flatten(&definitions, definitions.main, &mut String::new());
+        let mut table = Table::walking(definitions, fields);
+        table.expected_rows = usize::try_from(message_count)
+            .unwrap_or(usize::MAX)
+            .min(MAX_RESERVED_ROWS);
+        table.stamps_ns.reserve(table.expected_rows);
+        table.log_times_ns.reserve(table.expected_rows);
+        if let Some(flat) = flat {
+            table.plan = Some(Arc::new(table.plan_columns(flat)));
+        }
+        table
+    }
+
+    /// A table that decodes every message by walking its definition.
+    fn walking(definitions: Definitions, fields: Option<Arc<HashSet<String>>>) -> Self {
         Table {
             definitions: Arc::new(definitions),
+            plan: None,
+            fields,
+            expected_rows: 0,
             names: HashMap::new(),
             columns: Vec::new(),
             layout: Vec::new(),
@@ -487,6 +659,21 @@ impl Table {
             stamps_ns: Vec::new(),
             log_times_ns: Vec::new(),
         }
+    }
+
+    /// The columns of a planned type, in the order the walk would have made them.
+    fn plan_columns(&mut self, flat: Vec<FlatLeaf>) -> Plan {
+        let leaves = flat
+            .into_iter()
+            .map(|(ty, name)| {
+                let stamp = name.as_deref().and_then(StampPart::of);
+                let column = name
+                    .filter(|name| self.wanted(name))
+                    .map(|name| self.new_column(&name, &zero(&ty)));
+                Leaf { ty, column, stamp }
+            })
+            .collect();
+        Plan { leaves }
     }
 
     /// Decodes one serialized message (its 4-byte CDR encapsulation header first) into a row.
@@ -502,26 +689,16 @@ impl Table {
             clock_sec: None,
             clock_nanosec: None,
         };
-        let definitions = Arc::clone(&self.definitions);
-        let result = match header[..2] {
-            [0x00, 0x01] => self.message(
-                &definitions,
-                definitions.main,
-                &mut CdrReader::<LittleEndian>::new(payload),
-                &mut walk,
-            ),
-            [0x00, 0x00] => self.message(
-                &definitions,
-                definitions.main,
-                &mut CdrReader::<BigEndian>::new(payload),
-                &mut walk,
-            ),
-            _ => Err(format!(
-                "encapsulation {:02x}{:02x} is not plain CDR",
-                header[0], header[1]
-            )),
-        };
-        result?;
+        match header[..2] {
+            [0x00, 0x01] => self.row(&mut CdrReader::<LittleEndian>::new(payload), &mut walk)?,
+            [0x00, 0x00] => self.row(&mut CdrReader::<BigEndian>::new(payload), &mut walk)?,
+            _ => {
+                return Err(format!(
+                    "encapsulation {:02x}{:02x} is not plain CDR",
+                    header[0], header[1]
+                ))
+            }
+        }
         for column in &mut self.columns {
             if column.values.len() == self.rows {
                 column.values.push_absent();
@@ -546,15 +723,32 @@ impl Table {
         Ok(())
     }
 
-    fn emit(&mut self, walk: &mut Walk, cell: Cell) {
-        let path = walk.path.as_str();
-        match path {
-            "header.stamp.sec" => walk.header_sec = cell_int(&cell),
-            "header.stamp.nanosec" => walk.header_nanosec = cell_int(&cell),
-            "clock.sec" => walk.clock_sec = cell_int(&cell),
-            "clock.nanosec" => walk.clock_nanosec = cell_int(&cell),
-            _ => {}
+    /// The values of one message, by the plan when the type has one, else by its definition.
+    fn row<B: ByteOrder>(&mut self, r: &mut CdrReader<'_, B>, walk: &mut Walk) -> Decoded<()> {
+        let Some(plan) = self.plan.clone() else {
+            let definitions = Arc::clone(&self.definitions);
+            return self.message(&definitions, definitions.main, r, walk);
+        };
+        for leaf in &plan.leaves {
+            let cell = scalar(&leaf.ty, r)?;
+            if let Some(part) = leaf.stamp {
+                walk.stamp(part, &cell);
+            }
+            if let Some(column) = leaf.column {
+                self.columns[column].values.put(cell, false);
+            }
         }
+        Ok(())
+    }
+
+    fn emit(&mut self, walk: &mut Walk, cell: Cell) {
+        if let Some(part) = StampPart::of(&walk.path) {
+            walk.stamp(part, &cell);
+        }
+        if !self.wanted(&walk.path) {
+            return;
+        }
+        let path = walk.path.as_str();
         let cached = self
             .layout
             .get(walk.emitted)
@@ -577,6 +771,10 @@ impl Table {
         values.put(cell, replace);
     }
 
+    fn wanted(&self, name: &str) -> bool {
+        self.fields.as_ref().is_none_or(|f| f.contains(name))
+    }
+
     /// A column first seen in row `self.rows`: the rows before lack it.
     fn new_column(&mut self, name: &str, like: &Cell) -> usize {
         let mut values = match like {
@@ -586,6 +784,7 @@ impl Table {
             Cell::Str(_) => Values::Str(Vec::new()),
             Cell::U64(_) => Values::Mixed(Vec::new()),
         };
+        values.reserve(self.expected_rows.max(self.rows));
         for _ in 0..self.rows {
             values.push_absent();
         }
@@ -785,7 +984,11 @@ impl Table {
         Ok(())
     }
 
-    fn finish(self, topic: String, type_name: String) -> TopicColumns {
+    fn finish(mut self, topic: String, type_name: String) -> TopicColumns {
+        // Grown by doubling, a column can hold nearly twice its rows; the caller keeps them.
+        for column in &mut self.columns {
+            column.values.shrink_to_fit();
+        }
         TopicColumns {
             topic,
             type_name,
@@ -822,6 +1025,16 @@ fn push_index(path: &mut String, i: usize) -> usize {
         }
     }
     mark
+}
+
+/// A value of type `ty`, for the type of a column made before its first row.
+fn zero(ty: &BuiltInType) -> Cell {
+    match ty {
+        BuiltInType::Bool => Cell::Bool(false),
+        BuiltInType::Float32 | BuiltInType::Float64 => Cell::F64(0.0),
+        BuiltInType::String(_) | BuiltInType::WString(_) => Cell::Str(String::new()),
+        _ => Cell::I64(0),
+    }
 }
 
 fn cell_int(cell: &Cell) -> Option<i64> {
@@ -867,4 +1080,111 @@ fn scalar<B: ByteOrder>(ty: &BuiltInType, r: &mut CdrReader<'_, B>) -> Decoded<C
         BuiltInType::String(_) => Cell::Str(r.read_string().map_err(cdr)?),
         BuiltInType::WString(_) => return Err("wstring fields are not read".to_owned()),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wagon_msgs::msg::{
+        geometry_msgs::Vector3, rosgraph_msgs::Clock, sensor_msgs::Imu, RosMessage, Time,
+    };
+
+    /// `messages` as one table, by the plan or by the walk.
+    fn table<M: RosMessage + serde::Serialize>(messages: &[M], planned: bool) -> TopicColumns {
+        table_of(messages, planned, None)
+    }
+
+    /// `messages` as one table with the columns named in `fields` only.
+    fn table_of<M: RosMessage + serde::Serialize>(
+        messages: &[M],
+        planned: bool,
+        fields: Option<&[&str]>,
+    ) -> TopicColumns {
+        let definitions =
+            Definitions::parse("/topic", M::TYPE_NAME, "ros2msg", &M::full_definition()).unwrap();
+        let fields = fields.map(|f| Arc::new(f.iter().map(|s| s.to_string()).collect()));
+        let mut table = if planned {
+            Table::new(definitions, fields, messages.len() as u64)
+        } else {
+            Table::walking(definitions, fields)
+        };
+        assert_eq!(table.plan.is_some(), planned, "{}", M::TYPE_NAME);
+        for (i, message) in messages.iter().enumerate() {
+            let data = wagon_msgs::cdr::serialize(message).unwrap();
+            table.add(&data, 1_000 + i as u64).unwrap();
+        }
+        table.finish("/topic".into(), M::TYPE_NAME.into())
+    }
+
+    fn imus() -> Vec<Imu> {
+        (0..5)
+            .map(|i| {
+                let mut imu = Imu::default();
+                imu.header.stamp = time(1_500_000_000 + 250_000_000 * i);
+                imu.header.frame_id = format!("coach_{i}");
+                imu.linear_acceleration = Vector3 {
+                    x: 0.0,
+                    y: -0.5,
+                    z: 0.1 * i as f64,
+                };
+                imu.orientation_covariance[4] = i as f64;
+                imu
+            })
+            .collect()
+    }
+
+    fn time(ns: i64) -> Time {
+        Time::from_secs_f64(ns as f64 * 1e-9).unwrap()
+    }
+
+    #[test]
+    fn a_planned_imu_reads_as_the_walk_reads_it() {
+        let imus = imus();
+        let planned = table(&imus, true);
+        assert_eq!(planned, table(&imus, false));
+        assert_eq!(planned.stamps_ns[1], 1_750_000_000);
+        assert_eq!(planned.columns.len(), 40);
+        let z = planned
+            .columns
+            .iter()
+            .find(|c| c.name == "linear_acceleration.z")
+            .unwrap();
+        assert_eq!(
+            z.values,
+            Values::F64((0..5).map(|i| 0.1 * i as f64).collect())
+        );
+        assert!(planned.columns.iter().all(|c| c.present.is_none()));
+    }
+
+    #[test]
+    fn a_planned_clock_stamps_its_rows_by_the_clock_field() {
+        let clocks: Vec<Clock> = (0..3)
+            .map(|i| Clock {
+                clock: time(2_000_000_000 * i + 7),
+            })
+            .collect();
+        let planned = table(&clocks, true);
+        assert_eq!(planned, table(&clocks, false));
+        assert_eq!(planned.stamps_ns, vec![7, 2_000_000_007, 4_000_000_007]);
+    }
+
+    #[test]
+    fn a_field_selection_keeps_those_columns_and_the_stamps() {
+        let imus = imus();
+        let fields = ["linear_acceleration.z", "header.frame_id"];
+        for planned in [true, false] {
+            let selected = table_of(&imus, planned, Some(&fields));
+            let names: Vec<&str> = selected.columns.iter().map(|c| c.name.as_str()).collect();
+            assert_eq!(
+                names,
+                ["header.frame_id", "linear_acceleration.z"],
+                "planned {planned}"
+            );
+            let all = table(&imus, planned);
+            assert_eq!(selected.stamps_ns, all.stamps_ns);
+            for column in &selected.columns {
+                assert!(all.columns.contains(column), "{}", column.name);
+            }
+        }
+    }
 }

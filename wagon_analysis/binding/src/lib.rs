@@ -246,16 +246,18 @@ fn frequency_response(
 type PyColumn<'py> = (String, Bound<'py, PyAny>, Option<Bound<'py, PyAny>>);
 
 /// The messages of one bag file as columns per topic (`wagon_bag::columns`): `[(topic,
-/// stamps_ns, log_times_ns, [column])]`. Raises `NoDefinitionError` for a topic without a
+/// stamps_ns, log_times_ns, [column])]`, the columns named in `columns` only when given.
+/// Raises `NoDefinitionError` for a topic without a
 /// ros2msg definition, `WagonError` for a file that cannot be read or a message that does not
 /// decode.
 #[pyfunction]
-#[pyo3(signature = (path, topics=None))]
+#[pyo3(signature = (path, topics=None, columns=None))]
 #[allow(clippy::type_complexity)]
 fn read_bag_columns<'py>(
     py: Python<'py>,
     path: PathBuf,
     topics: Option<Vec<String>>,
+    columns: Option<Vec<String>>,
 ) -> PyResult<
     Vec<(
         String,
@@ -265,8 +267,9 @@ fn read_bag_columns<'py>(
     )>,
 > {
     let topics: Option<BTreeSet<String>> = topics.map(|t| t.into_iter().collect());
+    let fields: Option<BTreeSet<String>> = columns.map(|c| c.into_iter().collect());
     let tables = py
-        .detach(|| columns::read_columns(&path, topics.as_ref()))
+        .detach(|| columns::read_columns(&path, topics.as_ref(), fields.as_ref()))
         .map_err(|e| match e {
             ColumnsError::NoDefinition { .. } => NoDefinitionError::new_err(e.to_string()),
             ColumnsError::Bag(e) => wagon_error(format!(
@@ -285,7 +288,7 @@ fn read_bag_columns<'py>(
                         Values::F64(v) => PyArray1::from_vec(py, v).into_any(),
                         Values::I64(v) => PyArray1::from_vec(py, v).into_any(),
                         Values::Bool(v) => PyArray1::from_vec(py, v).into_any(),
-                        Values::Str(v) => PyList::new(py, v)?.into_any(),
+                        Values::Str(v) => texts(py, v)?.into_any(),
                         Values::Mixed(v) => {
                             PyList::new(py, v.into_iter().map(|cell| cell_object(py, cell)))?
                                 .into_any()
@@ -303,6 +306,25 @@ fn read_bag_columns<'py>(
             ))
         })
         .collect()
+}
+
+/// Text values as a list whose runs of one value share one object: a frame id on every row is
+/// otherwise millions of copies.
+fn texts(py: Python<'_>, values: Vec<String>) -> PyResult<Bound<'_, PyList>> {
+    let mut objects = Vec::with_capacity(values.len());
+    let mut last: Option<(String, Bound<'_, PyString>)> = None;
+    for text in values {
+        let object = match &last {
+            Some((previous, object)) if *previous == text => object.clone(),
+            _ => {
+                let object = PyString::new(py, &text);
+                last = Some((text, object.clone()));
+                object
+            }
+        };
+        objects.push(object);
+    }
+    PyList::new(py, objects)
 }
 
 fn cell_object(py: Python<'_>, cell: Option<Cell>) -> Bound<'_, PyAny> {

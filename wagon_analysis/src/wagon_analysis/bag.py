@@ -472,7 +472,9 @@ def one_per_step(frame: pd.DataFrame) -> pd.DataFrame:
     return frame[~frame.index.duplicated(keep="first")]
 
 
-def read_bag(path, topics: Iterable[str] | None = None, *, reader: str = "rust") -> dict[str, pd.DataFrame]:
+def read_bag(
+    path, topics: Iterable[str] | None = None, *, columns: Iterable[str] | None = None, reader: str = "rust"
+) -> dict[str, pd.DataFrame]:
     """Every topic of a bag as a pandas DataFrame.
 
     The index (``time``) is sim time in seconds: ``header.stamp`` of stamped messages, the ``clock``
@@ -480,14 +482,17 @@ def read_bag(path, topics: Iterable[str] | None = None, *, reader: str = "rust")
     :func:`flatten`) and ``log_time_ns``, the time the message was recorded. Rows are in log-time
     order, every message recorded (a step the plant re-published is there twice: see
     :func:`one_per_step`). Topics listed in the metadata but without messages give an empty DataFrame.
-    ``topics`` restricts the reading to these topics.
+    ``topics`` restricts the reading to these topics, ``columns`` the DataFrames to these columns
+    (and ``log_time_ns``): the Rust reader then decodes no other field into memory, so that one
+    column of an hour at 1 kHz takes some 30 MB instead of the 1.2 GB of a whole ``Imu`` topic.
 
     ``reader``: ``"rust"`` (the binding's reader) or ``"python"`` (the reference reader in pure
     Python, some 30 times slower); both give the same DataFrames. The Rust reader hands a bag with a
     topic stored without a message definition to the Python one, which has the standard types.
 
     Raises :class:`BagError` (naming the file and the problem) for a missing path, a directory that
-    is not a bag, a file that is not MCAP, a damaged file or a message that does not decode.
+    is not a bag, a file that is not MCAP, a damaged file, a message that does not decode, or a
+    column that no topic read has.
     """
     if reader not in ("rust", "python"):
         raise ValueError(f'reader: unknown "{reader}"; expected "rust" or "python"')
@@ -499,14 +504,25 @@ def read_bag(path, topics: Iterable[str] | None = None, *, reader: str = "rust")
             raise BagError(
                 f"{info.path}: no topic {', '.join(sorted(unknown))} (it has {', '.join(sorted(info.topics))})"
             )
+    fields = set(columns) - {"log_time_ns"} if columns is not None else None
+    frames = None
     if reader == "rust":
         from . import _core
 
         try:
-            return _read_columns(info, wanted)
+            frames = _read_columns(info, wanted, fields)
         except _core.NoDefinitionError:
             pass
-    return _read_messages(info, wanted)
+    if frames is None:
+        frames = _read_messages(info, wanted, fields)
+    if fields and any(len(df) for df in frames.values()):
+        missing = fields.difference(*(df.columns for df in frames.values()))
+        if missing:
+            raise BagError(
+                f"{info.path}: no column {', '.join(sorted(missing))} in "
+                f"{', '.join(name for name, df in frames.items() if len(df)) or 'any topic'}"
+            )
+    return frames
 
 
 def _output_order(info, read, wanted):
@@ -514,14 +530,17 @@ def _output_order(info, read, wanted):
     return [n for n in names if wanted is None or n in wanted]
 
 
-def _read_messages(info: BagInfo, wanted: set | None) -> dict[str, pd.DataFrame]:
+def _read_messages(info: BagInfo, wanted: set | None, fields: set | None) -> dict[str, pd.DataFrame]:
     """The reference reader: each message decoded to Python objects and flattened."""
     acc: dict[str, tuple[FrameBuilder, array]] = {}
     for topic, log_time, msg in _iter_messages(info.files, wanted):
         entry = acc.get(topic)
         if entry is None:
             entry = acc[topic] = (FrameBuilder(), array("q"))
-        entry[0].add(message_time(msg, log_time), flatten(msg))
+        row = flatten(msg)
+        if fields is not None:
+            row = {name: value for name, value in row.items() if name in fields}
+        entry[0].add(message_time(msg, log_time), row)
         entry[1].append(log_time)
     out = {}
     for name in _output_order(info, acc, wanted):
@@ -547,32 +566,36 @@ def _column(values, present):
     ]
 
 
-def _read_columns(info: BagInfo, wanted: set | None) -> dict[str, pd.DataFrame]:
+def _read_columns(info: BagInfo, wanted: set | None, fields: set | None) -> dict[str, pd.DataFrame]:
     """The binding's reader: each file's topics as columns, joined across files."""
     from . import _core
 
-    parts: dict[str, list] = {}
+    parts: dict[str, list[pd.DataFrame]] = {}
     for f in info.files:
         try:
-            tables = _core.read_bag_columns(str(f), sorted(wanted) if wanted is not None else None)
+            tables = _core.read_bag_columns(
+                str(f),
+                sorted(wanted) if wanted is not None else None,
+                sorted(fields) if fields is not None else None,
+            )
         except _core.WagonError as e:
             raise BagError(f"{f}: {e}") from None
         for topic, stamps, logs, columns in tables:
-            frame = pd.DataFrame({name: _column(values, present) for name, values, present in columns})
-            if not columns:
-                frame = pd.DataFrame(index=range(len(stamps)))
-            parts.setdefault(topic, []).append((stamps, logs, frame))
+            data = {name: _column(values, present) for name, values, present in columns}
+            data["log_time_ns"] = logs
+            # The arrays are the reader's own: a block per column instead of one copy of them all.
+            frame = pd.DataFrame(data, index=pd.Index(stamps / 1e9, name="time"), copy=False)
+            parts.setdefault(topic, []).append(frame)
     out = {}
     for name in _output_order(info, parts, wanted):
-        pieces = parts.get(name)
-        if not pieces:
+        frames = parts.get(name)
+        if not frames:
             df = frame_from_blocks(np.array([], dtype=np.int64), [])
             df["log_time_ns"] = np.array([], dtype=np.int64)
+        elif len(frames) == 1:
+            df = frames[0]
         else:
-            frames = [frame for _, _, frame in pieces]
-            df = pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0]
-            stamps = np.concatenate([s for s, _, _ in pieces])
-            df.index = pd.Index(stamps / 1e9, name="time")
-            df["log_time_ns"] = np.concatenate([lg for _, lg, _ in pieces])
+            df = pd.concat(frames)
+            df = df[[c for c in df.columns if c != "log_time_ns"] + ["log_time_ns"]]
         out[name] = df
     return out
