@@ -84,6 +84,22 @@ def test_sweep_gives_the_table_of_wagon_sweep(tmp_path):
     pd.testing.assert_frame_equal(joined, cli)
 
 
+def test_a_sweep_spec_as_a_dict_is_the_spec_file(tmp_path, monkeypatch):
+    base = (SCENARIOS / "paper_random.yaml").read_text().replace("duration: 20.0", "duration: 2.0")
+    (tmp_path / "base.yaml").write_text(base)
+    spec = {"base": "base.yaml", "axes": {"track.speed": [20.0, 40.0]}, "seeds": 2}
+    (tmp_path / "spec.yaml").write_text(yaml.safe_dump(spec))
+    from_file = wa.sweep(tmp_path / "spec.yaml")
+    monkeypatch.chdir(tmp_path)  # a relative base in a dict: from the working directory
+    out = tmp_path / "from_dict"
+    from_dict = wa.sweep(spec, out)
+    assert len(from_dict) == 4 and (from_dict["status"] == "ok").all()
+    pd.testing.assert_frame_equal(from_dict, from_file)
+    again = wa.sweep(spec, out, resume=True)  # the same dict is the same sweep
+    assert again.attrs["sweep"]["runs"] == 4
+    pd.testing.assert_frame_equal(again, from_file)
+
+
 def test_modes_and_frequency_response_are_the_commands():
     vehicle = wa.modes("manchester")
     document = wagon_json("modes", "--vehicle", "manchester")

@@ -79,7 +79,7 @@ def simulate(scenario: str | os.PathLike | dict) -> Simulation:
 
 
 def sweep(
-    spec: str | os.PathLike,
+    spec: str | os.PathLike | dict,
     out: str | os.PathLike | None = None,
     *,
     jobs: int | None = None,
@@ -93,6 +93,10 @@ def sweep(
     order (column ``index``), the swept values, the status (an error is a row too) and every
     comfort figure. Without ``out`` the sweep's files go to a temporary directory, removed
     afterwards. The summary the command prints is in ``frame.attrs["sweep"]``.
+
+    ``spec``: a spec YAML file, or the spec as a dict of its keys (``base``, ``axes``, ``seeds``,
+    ``combine``); a relative ``base`` file in a dict is taken from the working directory. The same
+    dict resumes the same sweep.
 
     ``engine="local"`` (the default) runs in this process on every core, or ``jobs`` at a time;
     ``resume`` and ``shard`` (``"K/N"``) are the command's ``--resume`` and ``--shard``. Ctrl-C
@@ -109,6 +113,17 @@ def sweep(
         raise WagonError('engine "dask": needs address=, and takes neither jobs, resume nor shard')
     if engine == "local" and (address is not None or tasks is not None):
         raise WagonError('address and tasks: for engine="dask" only')
+    if isinstance(spec, dict):
+        spec = dict(spec)
+        base = spec.get("base")
+        if isinstance(base, str) and base not in _core.built_in_scenarios() and not os.path.isabs(base):
+            spec["base"] = os.path.abspath(base)
+        with tempfile.TemporaryDirectory(prefix="wagon_sweep_spec_") as tmp:
+            path = Path(tmp) / "spec.yaml"
+            path.write_text(yaml.safe_dump(spec, sort_keys=False))
+            return sweep(
+                path, out, jobs=jobs, resume=resume, shard=shard, engine=engine, address=address, tasks=tasks
+            )
     if out is None:
         with tempfile.TemporaryDirectory(prefix="wagon_sweep_") as tmp:
             return sweep(
