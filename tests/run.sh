@@ -41,6 +41,8 @@ exec unshare --map-root-user --net sh -c '
     ip link set lo up && ip link set lo multicast on || exit 1
     export WAGON_NETNS=1
     cargo test --workspace --locked --offline --no-fail-fast "$@" || exit $?
+    echo "== wagon_ros built without DDS Security refuses ROS_SECURITY_ENABLE"
+    cargo test -p wagon_ros --lib --no-default-features --locked --offline -q || exit $?
     echo "== Python tests with real rclpy peers"
     "$WAGON_VENV/bin/python" -m pytest -q tests/python
 ' sh "$@"

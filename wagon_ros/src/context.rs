@@ -7,11 +7,22 @@
 //!   `OFF` is treated as `LOCALHOST` (the closest RustDDS offers). `SUBNET`,
 //!   `SYSTEM_DEFAULT` or unset: all interfaces. As in rcl, `ROS_LOCALHOST_ONLY=1` wins over
 //!   the range when both are set. `ROS_STATIC_PEERS` is not supported.
+//! * `ROS_SECURITY_ENABLE=true`: DDS Security (authentication, access control, encryption) with
+//!   the enclave `ROS_SECURITY_KEYSTORE/enclaves/<enclave>` as SROS2 lays it out; the enclave is
+//!   `ROS_SECURITY_ENCLAVE_OVERRIDE`, else `--ros-args --enclave`, else the node's fully
+//!   qualified name (`/wagon_plant`: one DDS participant per node). `ROS_SECURITY_STRATEGY=
+//!   Enforce` refuses to start without the enclave's files; `Permissive` (the default, as in rcl)
+//!   runs unsecured without them, with a warning. It needs the `security` cargo feature (RustDDS's
+//!   OpenSSL/ring plugins); a build without it refuses `ROS_SECURITY_ENABLE=true` rather than
+//!   running unsecured.
 
 use std::net::{IpAddr, Ipv4Addr};
+use std::path::{Path, PathBuf};
 
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::Context;
+
+use crate::RosArgs;
 
 /// A bad ROS environment variable or a failure to start DDS.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -26,11 +37,45 @@ pub enum ContextError {
 pub const MAX_DOMAIN_ID: u16 = 232;
 
 /// What the environment asks of DDS.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct RosEnv {
     pub domain_id: u16,
     /// Keep DDS on loopback.
     pub localhost_only: bool,
+    /// DDS Security, when `ROS_SECURITY_ENABLE=true`.
+    pub security: Option<Security>,
+}
+
+/// `ROS_SECURITY_*`: where the enclaves are and what to do without one.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Security {
+    /// `ROS_SECURITY_KEYSTORE`.
+    pub keystore: PathBuf,
+    /// `ROS_SECURITY_STRATEGY=Enforce` (else Permissive).
+    pub enforce: bool,
+    /// `ROS_SECURITY_ENCLAVE_OVERRIDE`: the enclave of every participant of this process.
+    pub enclave_override: Option<String>,
+}
+
+/// The files of an enclave, under the names rmw_dds_common gives them.
+pub const ENCLAVE_FILES: [&str; 6] = [
+    "identity_ca.cert.pem",
+    "cert.pem",
+    "key.pem",
+    "permissions_ca.cert.pem",
+    "governance.p7s",
+    "permissions.p7s",
+];
+
+impl Security {
+    /// The directory of `enclave` (`/wagon_plant`: `KEYSTORE/enclaves/wagon_plant`), the
+    /// override taking precedence.
+    pub fn enclave_dir(&self, enclave: &str) -> PathBuf {
+        let enclave = self.enclave_override.as_deref().unwrap_or(enclave);
+        self.keystore
+            .join("enclaves")
+            .join(enclave.trim_start_matches('/'))
+    }
 }
 
 impl RosEnv {
@@ -67,14 +112,21 @@ impl RosEnv {
                 )))
             }
         };
+        let security = match lookup("ROS_SECURITY_ENABLE").map(|s| s.trim().to_string()) {
+            Some(s) if s == "true" => Some(security_from(&lookup)?),
+            // As rcl: only the exact word enables it.
+            _ => None,
+        };
         Ok(RosEnv {
             domain_id,
             localhost_only,
+            security,
         })
     }
 
-    /// Starts DDS as asked and wraps it in a ros2-client [`Context`].
-    pub fn context(&self) -> Result<Context, ContextError> {
+    /// Starts DDS as asked, as the participant of the node `/namespace/name` (its default
+    /// enclave), and wraps it in a ros2-client [`Context`].
+    pub fn context_for(&self, node: &str) -> Result<Context, ContextError> {
         let dds_err = |e: &dyn std::fmt::Display| ContextError::Dds {
             domain_id: self.domain_id,
             reason: e.to_string(),
@@ -83,14 +135,105 @@ impl RosEnv {
         if self.localhost_only {
             builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
         }
+        if let Some(security) = &self.security {
+            builder = secure(builder, security, node)?;
+        }
         let participant = builder.build().map_err(|e| dds_err(&e))?;
         Context::from_domain_participant(participant).map_err(|e| dds_err(&e))
     }
+
+    /// [`RosEnv::context_for`] the root enclave `/`.
+    pub fn context(&self) -> Result<Context, ContextError> {
+        self.context_for("/")
+    }
 }
 
-/// The context the environment asks for: [`RosEnv::from_env`] then [`RosEnv::context`].
-pub fn context_from_env() -> Result<Context, ContextError> {
-    RosEnv::from_env()?.context()
+fn security_from(lookup: &impl Fn(&str) -> Option<String>) -> Result<Security, ContextError> {
+    let keystore = match lookup("ROS_SECURITY_KEYSTORE") {
+        Some(k) if !k.trim().is_empty() => PathBuf::from(k.trim()),
+        _ => {
+            return Err(ContextError::Env(
+                "ROS_SECURITY_ENABLE=true needs ROS_SECURITY_KEYSTORE (the keystore directory \
+                 `ros2 security create_keystore` makes)"
+                    .into(),
+            ))
+        }
+    };
+    let enforce = match lookup("ROS_SECURITY_STRATEGY").as_deref().map(str::trim) {
+        Some("Enforce") => true,
+        Some("Permissive") | Some("") | None => false,
+        Some(other) => {
+            return Err(ContextError::Env(format!(
+                "ROS_SECURITY_STRATEGY={other:?} is not Enforce or Permissive"
+            )))
+        }
+    };
+    let enclave_override = lookup("ROS_SECURITY_ENCLAVE_OVERRIDE").filter(|e| !e.trim().is_empty());
+    Ok(Security {
+        keystore,
+        enforce,
+        enclave_override,
+    })
+}
+
+/// The enclave files of `dir` that are missing.
+fn missing_files(dir: &Path) -> Vec<&'static str> {
+    ENCLAVE_FILES
+        .into_iter()
+        .filter(|f| !dir.join(f).is_file())
+        .collect()
+}
+
+/// The builder with the enclave's security plugins, or as it is under Permissive without the
+/// enclave's files.
+fn secure(
+    builder: DomainParticipantBuilder,
+    security: &Security,
+    node: &str,
+) -> Result<DomainParticipantBuilder, ContextError> {
+    let dir = security.enclave_dir(node);
+    let missing = missing_files(&dir);
+    if !missing.is_empty() {
+        let what = format!("enclave {} lacks {}", dir.display(), missing.join(", "));
+        if security.enforce {
+            return Err(ContextError::Env(format!(
+                "ROS_SECURITY_STRATEGY=Enforce: {what}"
+            )));
+        }
+        log::warn!("ROS_SECURITY_STRATEGY=Permissive: {what}; {node} runs without DDS Security");
+        return Ok(builder);
+    }
+    with_plugins(builder, &dir)
+}
+
+#[cfg(feature = "security")]
+fn with_plugins(
+    builder: DomainParticipantBuilder,
+    dir: &Path,
+) -> Result<DomainParticipantBuilder, ContextError> {
+    use ros2_client::dds::rustdds::DomainParticipantSecurityConfigFiles;
+    // The keys are unencrypted: RustDDS reads no encrypted identity key.
+    let files = DomainParticipantSecurityConfigFiles::with_ros_default_names(dir, String::new());
+    Ok(builder.builtin_security(files))
+}
+
+#[cfg(not(feature = "security"))]
+fn with_plugins(
+    _builder: DomainParticipantBuilder,
+    dir: &Path,
+) -> Result<DomainParticipantBuilder, ContextError> {
+    Err(ContextError::Env(format!(
+        "ROS_SECURITY_ENABLE=true (enclave {}): this build has no DDS Security; build it with \
+         `--features security` (needs libssl-dev), or unset ROS_SECURITY_ENABLE",
+        dir.display()
+    )))
+}
+
+/// The context the environment asks for, as the participant of the node `default_name` renamed
+/// by `args` (its enclave: [`RosArgs::enclave_of`]): [`RosEnv::from_env`] then
+/// [`RosEnv::context_for`].
+pub fn context_from_env(args: &RosArgs, default_name: &str) -> Result<Context, ContextError> {
+    RosEnv::from_env()?.context_for(&args.enclave_of(default_name))
 }
 
 #[cfg(test)]
@@ -155,5 +298,103 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("LAN"), "{e}");
+    }
+
+    #[test]
+    fn security_needs_the_exact_word_and_a_keystore() {
+        assert_eq!(env(&[("ROS_SECURITY_ENABLE", "1")]).unwrap().security, None);
+        let e = env(&[("ROS_SECURITY_ENABLE", "true")])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("ROS_SECURITY_KEYSTORE"), "{e}");
+        let e = env(&[
+            ("ROS_SECURITY_ENABLE", "true"),
+            ("ROS_SECURITY_KEYSTORE", "/ks"),
+            ("ROS_SECURITY_STRATEGY", "enforce"),
+        ])
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("ROS_SECURITY_STRATEGY") && e.contains("enforce"),
+            "{e}"
+        );
+        let security = env(&[
+            ("ROS_SECURITY_ENABLE", "true"),
+            ("ROS_SECURITY_KEYSTORE", "/ks"),
+            ("ROS_SECURITY_STRATEGY", "Enforce"),
+        ])
+        .unwrap()
+        .security
+        .unwrap();
+        assert!(security.enforce);
+        assert_eq!(
+            security.enclave_dir("/wagon_plant"),
+            PathBuf::from("/ks/enclaves/wagon_plant")
+        );
+        let overridden = Security {
+            enclave_override: Some("/shared/one".into()),
+            ..security
+        };
+        assert_eq!(
+            overridden.enclave_dir("/wagon_plant"),
+            PathBuf::from("/ks/enclaves/shared/one")
+        );
+    }
+
+    fn keystore(enclave: &str, files: &[&str]) -> (tempfile::TempDir, Security) {
+        let keystore = tempfile::tempdir().unwrap();
+        let dir = keystore.path().join("enclaves").join(enclave);
+        std::fs::create_dir_all(&dir).unwrap();
+        for f in files {
+            std::fs::write(dir.join(f), "").unwrap();
+        }
+        let security = Security {
+            keystore: keystore.path().to_path_buf(),
+            enforce: true,
+            enclave_override: None,
+        };
+        (keystore, security)
+    }
+
+    #[test]
+    fn enforce_refuses_an_enclave_without_its_files_naming_them() {
+        let (_keystore, security) = keystore("wagon_plant", &ENCLAVE_FILES[..4]);
+        let e = secure(DomainParticipantBuilder::new(0), &security, "/wagon_plant")
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("Enforce") && e.contains("wagon_plant"), "{e}");
+        assert!(e.contains("governance.p7s, permissions.p7s"), "{e}");
+        let permissive = Security {
+            enforce: false,
+            ..security
+        };
+        assert!(secure(
+            DomainParticipantBuilder::new(0),
+            &permissive,
+            "/wagon_plant"
+        )
+        .is_ok());
+    }
+
+    #[cfg(not(feature = "security"))]
+    #[test]
+    fn a_build_without_the_feature_refuses_to_run_unsecured() {
+        let (_keystore, security) = keystore("pid_controller", &ENCLAVE_FILES);
+        for enforce in [true, false] {
+            let security = Security {
+                enforce,
+                ..security.clone()
+            };
+            let e = secure(
+                DomainParticipantBuilder::new(0),
+                &security,
+                "/pid_controller",
+            )
+            .err()
+            .unwrap()
+            .to_string();
+            assert!(e.contains("--features security"), "{e}");
+        }
     }
 }

@@ -403,7 +403,7 @@ pub fn start(
     let shutdown = crate::shutdown::on_signal()?;
     let values = check_start(&args, default_name, decls)?;
     check(&values).map_err(Error::Param)?;
-    let context = crate::context_from_env()?;
+    let context = crate::context_from_env(&args, default_name)?;
     let mut node = WagonNode::new(&context, &args, default_name, decls)?;
     let faults = Faults::new(node.fully_qualified_name());
     let diagnostics = Arc::new(node.publisher(&wagon_msgs::topics::DIAGNOSTICS)?);

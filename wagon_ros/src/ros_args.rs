@@ -76,7 +76,9 @@ pub struct RosArgs {
     pub rosout_logs: bool,
     /// Whether log lines go to the console (`--disable-stdout-logs`: no).
     pub stdout_logs: bool,
-    /// Other accepted options (logging, enclave), as given.
+    /// `-e`/`--enclave`: the node's DDS Security enclave.
+    pub enclave: Option<String>,
+    /// Other accepted options (logging), as given.
     pub ignored: Vec<String>,
 }
 
@@ -91,6 +93,7 @@ impl Default for RosArgs {
             log_levels: Vec::new(),
             rosout_logs: true,
             stdout_logs: true,
+            enclave: None,
             ignored: Vec::new(),
         }
     }
@@ -210,7 +213,8 @@ impl RosArgs {
                     let rule = value_of(&arg)?;
                     out.log_levels.push(parse_log_level(&rule)?);
                 }
-                "--log-config-file" | "--log-file-name" | "-e" | "--enclave" => {
+                "-e" | "--enclave" => out.enclave = Some(value_of(&arg)?),
+                "--log-config-file" | "--log-file-name" => {
                     let v = value_of(&arg)?;
                     out.ignored.push(format!("{arg} {v}"));
                 }
@@ -328,6 +332,22 @@ impl RosArgs {
             .find(|(n, _)| n.as_deref().is_none_or(|n| n == default_name))
             .map(|(_, ns)| ns.clone())
             .unwrap_or_else(|| default.to_string())
+    }
+
+    /// The node's `/namespace/name` after the `__node:=` and `__ns:=` rules.
+    pub fn fully_qualified_name(&self, default_name: &str) -> String {
+        let name = self.node_name(default_name);
+        match self.namespace(default_name, "/").trim_end_matches('/') {
+            "" => format!("/{name}"),
+            namespace => format!("{namespace}/{name}"),
+        }
+    }
+
+    /// The node's DDS Security enclave: `--enclave`, else its fully qualified name.
+    pub fn enclave_of(&self, default_name: &str) -> String {
+        self.enclave
+            .clone()
+            .unwrap_or_else(|| self.fully_qualified_name(default_name))
     }
 
     /// Parameter overrides for the node `fqn` (e.g. `/wagon_plant`), in order: apply them one
@@ -557,6 +577,19 @@ mod tests {
         assert!(e.0.contains("\"a/b\" is not a logger name"), "{e}");
         let e = RosArgs::parse(args("p --ros-args --log-level")).unwrap_err();
         assert!(e.0.contains("--log-level needs a value"), "{e}");
+    }
+
+    #[test]
+    fn the_enclave_is_the_argument_else_the_node_name() {
+        let args = RosArgs::parse(["x", "--ros-args", "-r", "__ns:=/coach"]).unwrap();
+        assert_eq!(
+            args.fully_qualified_name("wagon_plant"),
+            "/coach/wagon_plant"
+        );
+        assert_eq!(args.enclave_of("wagon_plant"), "/coach/wagon_plant");
+        let args = RosArgs::parse(["x", "--ros-args", "--enclave", "/secure/plant"]).unwrap();
+        assert_eq!(args.enclave_of("wagon_plant"), "/secure/plant");
+        assert_eq!(args.fully_qualified_name("wagon_plant"), "/wagon_plant");
     }
 
     #[test]

@@ -131,6 +131,7 @@ fn context(domain: u16) -> Context {
     RosEnv {
         domain_id: domain,
         localhost_only: false,
+        security: None,
     }
     .context()
     .expect("DDS context")

@@ -116,6 +116,7 @@ fn context(domain: u16, localhost_only: bool) -> Context {
     RosEnv {
         domain_id: domain,
         localhost_only,
+        security: None,
     }
     .context()
     .expect("DDS context")

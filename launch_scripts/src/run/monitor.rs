@@ -97,8 +97,9 @@ impl Monitor {
     /// Starts a monitor whose messages go to `sink`.
     pub(super) fn start(sink: Sink) -> Result<Self, RunError> {
         let dds = |e: wagon_ros::Error| RunError::Dds(e.to_string());
-        let context = context_from_env().map_err(|e| RunError::Dds(e.to_string()))?;
         let args = RosArgs::parse(["wagon"]).map_err(|e| RunError::Dds(e.to_string()))?;
+        let context =
+            context_from_env(&args, MONITOR_NODE).map_err(|e| RunError::Dds(e.to_string()))?;
         let mut node = WagonNode::new(&context, &args, MONITOR_NODE, &[]).map_err(dds)?;
         let current: Shared = Arc::new(Mutex::new(Some(Current {
             sink,

@@ -107,6 +107,7 @@ impl Plant {
         let context = RosEnv {
             domain_id: DOMAIN,
             localhost_only: false,
+            security: None,
         }
         .context()
         .expect("DDS context");

@@ -29,7 +29,7 @@ struct Args {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
-    let context = wagon_ros::context_from_env()?;
+    let context = wagon_ros::RosEnv::from_env()?.context_for("/flood_publisher")?;
     // Reliable keep-all: the writer waits for the recorder's acknowledgements (RustDDS's send
     // window, 8192 samples) instead of running ahead of it and dropping what it has not taken,
     // so a lost message is the recorder's. (A keep-last writer does not wait for a subscriber:

@@ -228,7 +228,7 @@ impl ClockOut {
 pub fn run(args: &PlayOptions, ros_args: &RosArgs) -> Result<PlaySummary, Box<dyn Error>> {
     args.validate()?;
     let bag = Bag::open(&args.bag)?;
-    let context = context_from_env()?;
+    let context = context_from_env(ros_args, topics::node_names::WAGON_PLAYER)?;
     let mut node = WagonNode::new(&context, ros_args, topics::node_names::WAGON_PLAYER, &[])?;
 
     let wanted: BTreeSet<&str> = args.topics.iter().map(String::as_str).collect();

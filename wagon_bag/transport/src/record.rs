@@ -362,7 +362,7 @@ pub fn run(args: &RecordOptions, ros_args: &RosArgs) -> Result<RecordSummary, Bo
             e => e.into(),
         }
     })?;
-    let context = context_from_env()?;
+    let context = context_from_env(ros_args, default_name)?;
     let mut node = WagonNode::new(&context, ros_args, default_name, &[])?;
     let serve = node.serve_parameters()?;
     let shutdown = wagon_ros::shutdown::on_signal()?;
