@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use common::{assert_figure, bin_dir, check, columns, rows, temp_dir, wagon};
+use common::{assert_figure, assert_same_rows, bin_dir, check, columns, temp_dir, wagon};
 use serde_json::Value;
 use wagon_bag_analysis::{analyze_bags, analyze_to, AnalyzeOptions, BagRun};
 
@@ -250,13 +250,8 @@ fn analyze_csv_has_the_samples_of_wagon_simulate() {
     a.csv = Some(dir.clone());
     analyze(&a);
     for run in ["passive", "pid"] {
-        let want = rows(&p.simulated_csv(run));
-        let got = rows(&dir.join(format!("{run}.csv")));
-        assert_eq!(want.len(), STEPS as usize + 1);
-        assert_eq!(got.len(), want.len(), "{run}");
-        for (k, (x, y)) in want.iter().zip(&got).enumerate() {
-            assert_eq!(x, y, "{run}: step {k}");
-        }
+        let got = dir.join(format!("{run}.csv"));
+        assert_same_rows(&p.simulated_csv(run), &got, STEPS as usize + 1, run);
     }
 }
 
@@ -502,10 +497,9 @@ fn no_record_gives_the_same_table_and_samples_without_a_bag() {
             !dir.join("out").join(run).join("bag").exists(),
             "{run}: a bag"
         );
-        let a = rows(&dir.join("simulated").join(format!("{run}.csv")));
-        let b = rows(&dir.join("dds").join(format!("{run}.csv")));
-        assert_eq!(a.len(), 2001, "{run}");
-        assert_eq!(a, b, "{run}");
+        let csv = format!("{run}.csv");
+        let (simulated, dds) = (dir.join("simulated"), dir.join("dds"));
+        assert_same_rows(&simulated.join(&csv), &dds.join(&csv), 2001, run);
     }
     assert!(
         common::table(&over_dds).contains("pid (paper)"),

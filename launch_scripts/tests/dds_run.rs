@@ -7,7 +7,7 @@ mod common;
 
 use std::process::Command;
 
-use common::{bin_dir, check, rows, temp_dir, wagon};
+use common::{assert_same_rows, bin_dir, check, rows, temp_dir, wagon};
 
 #[test]
 fn wagon_run_paper_equals_wagon_simulate_paper_sample_for_sample() {
@@ -34,13 +34,9 @@ fn wagon_run_paper_equals_wagon_simulate_paper_sample_for_sample() {
         "wagon run paper",
     );
     for run in ["passive", "pid"] {
-        let a = rows(&dir.join("simulated").join(format!("{run}.csv")));
-        let b = rows(&dir.join("dds").join(format!("{run}.csv")));
-        assert_eq!(a.len(), 20_001, "{run}: steps in process");
-        assert_eq!(a.len(), b.len(), "{run}: steps over DDS");
-        for (k, (x, y)) in a.iter().zip(&b).enumerate() {
-            assert_eq!(x, y, "{run}: step {k} differs");
-        }
+        let csv = format!("{run}.csv");
+        let (simulated, dds) = (dir.join("simulated"), dir.join("dds"));
+        assert_same_rows(&simulated.join(&csv), &dds.join(&csv), 20_001, run);
     }
     // The same table, since it is computed from the same samples.
     assert_eq!(common::table(&simulated), common::table(&over_dds));

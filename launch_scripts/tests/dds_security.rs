@@ -15,7 +15,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 
-use common::{bin_dir, check, rows, temp_dir, wagon};
+use common::{assert_same_rows, bin_dir, check, temp_dir, wagon};
 
 /// The participants of `wagon run --no-record`: the three nodes and its monitor.
 const RUN_ENCLAVES: [&str; 4] = [
@@ -156,13 +156,8 @@ fn simulated(scenario: &Path, dir: &Path) -> PathBuf {
 
 fn assert_same_traces(expected: &Path, got: &Path) {
     for run in ["passive", "pid"] {
-        let a = rows(&expected.join(format!("{run}.csv")));
-        let b = rows(&got.join(format!("{run}.csv")));
-        assert_eq!(a.len(), 2_001, "{run}: steps in process");
-        assert_eq!(a.len(), b.len(), "{run}: steps over DDS");
-        for (k, (x, y)) in a.iter().zip(&b).enumerate() {
-            assert_eq!(x, y, "{run}: step {k} differs");
-        }
+        let csv = format!("{run}.csv");
+        assert_same_rows(&expected.join(&csv), &got.join(&csv), 2_001, run);
     }
 }
 

@@ -62,6 +62,17 @@ pub fn rows(path: &Path) -> Vec<Vec<String>> {
         .collect()
 }
 
+/// Asserts that the trace CSV `got` holds the rows of `want` (as [`rows`] reads them) to the
+/// character, `steps` rows; `what` names the run in a failure.
+pub fn assert_same_rows(want: &Path, got: &Path, steps: usize, what: &str) {
+    let (want, got) = (rows(want), rows(got));
+    assert_eq!(want.len(), steps, "{what}: rows expected");
+    assert_eq!(got.len(), want.len(), "{what}: rows");
+    for (k, (x, y)) in want.iter().zip(&got).enumerate() {
+        assert_eq!(x, y, "{what}: step {k} differs");
+    }
+}
+
 /// A trace CSV as (header, rows of numbers).
 pub fn columns(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
