@@ -23,7 +23,7 @@
 //! use wagon_ros::{context_from_env, node::{ParamDecl, WagonNode}, RosArgs};
 //!
 //! let args = RosArgs::from_env()?;
-//! let context = context_from_env()?;
+//! let context = context_from_env(&args, topics::node_names::PID_CONTROLLER)?;
 //! let decls = [ParamDecl::new("kp", 269.4, "proportional gain")];
 //! let mut node = WagonNode::new(&context, &args, topics::node_names::PID_CONTROLLER, &decls)?;
 //! let command = node.publisher(&topics::ACTUATOR_FORCE_COMMAND)?;

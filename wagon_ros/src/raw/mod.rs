@@ -40,7 +40,7 @@
 //! use wagon_ros::raw::{RawPublisher, RawSubscription};
 //! use wagon_ros::ros2_client::QosProfile;
 //!
-//! let context = wagon_ros::context_from_env()?;
+//! let context = wagon_ros::RosEnv::from_env()?.context_for("/echo")?;
 //! let qos = QosProfile::subscription_default();
 //! let sub = RawSubscription::new(&context, None, "/chatter", "std_msgs/msg/String", &qos)?;
 //! let echo = RawPublisher::new(&context, None, "/echo", "std_msgs/msg/String", &qos)?;
