@@ -247,9 +247,8 @@ type PyColumn<'py> = (String, Bound<'py, PyAny>, Option<Bound<'py, PyAny>>);
 
 /// The messages of one bag file as columns per topic (`wagon_bag::columns`): `[(topic,
 /// stamps_ns, log_times_ns, [column])]`, the columns named in `columns` only when given.
-/// Raises `NoDefinitionError` for a topic without a
-/// ros2msg definition, `WagonError` for a file that cannot be read or a message that does not
-/// decode.
+/// Raises `NoDefinitionError` for a topic without a ros2msg definition, `WagonError` for a file
+/// that cannot be read or a message that does not decode.
 #[pyfunction]
 #[pyo3(signature = (path, topics=None, columns=None))]
 #[allow(clippy::type_complexity)]

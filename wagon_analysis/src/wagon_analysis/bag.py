@@ -483,11 +483,12 @@ def read_bag(
     order, every message recorded (a step the plant re-published is there twice: see
     :func:`one_per_step`). Topics listed in the metadata but without messages give an empty DataFrame.
     ``topics`` restricts the reading to these topics, ``columns`` the DataFrames to these columns
-    (and ``log_time_ns``): the Rust reader then decodes no other field into memory, so that one
-    column of an hour at 1 kHz takes some 30 MB instead of the 1.2 GB of a whole ``Imu`` topic.
+    (and ``log_time_ns``): the Rust reader then stores no other field, so that one column of an
+    hour at 1 kHz, with its index and log times, takes some 90 MB instead of the 1.2 GB of a whole
+    ``Imu`` topic.
 
     ``reader``: ``"rust"`` (the binding's reader) or ``"python"`` (the reference reader in pure
-    Python, some 30 times slower); both give the same DataFrames. The Rust reader hands a bag with a
+    Python, some 80 times slower); both give the same DataFrames. The Rust reader hands a bag with a
     topic stored without a message definition to the Python one, which has the standard types.
 
     Raises :class:`BagError` (naming the file and the problem) for a missing path, a directory that
